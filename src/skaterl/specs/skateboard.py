@@ -1,0 +1,79 @@
+"""Skateboard spec: a street board with lean-to-steer trucks (numbers from reference/skateboard.md).
+
+Board frame: origin at the deck centre, x along the board (nose forward), z up. Each truck's
+hanger turns about a pivot axis tilted `pivot_angle` above the deck plane and pointing up and
+outward (towards its end of the board), like a real kingpin truck. When the deck leans by γ
+while the wheels stay on the ground, the hangers steer by σ with tan σ = tan λ · sin γ; front
+and rear steer in opposite directions so the board turns towards the lean.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+
+@dataclasses.dataclass(frozen=True)
+class SkateboardSpec:
+    # Deck: an 8.25" street deck (0.80 × 0.21 m, 12 mm maple), grip tape on top.
+    deck_length: float = 0.80            # m
+    deck_width: float = 0.21             # m
+    deck_thickness: float = 0.012        # m
+    deck_mass: float = 1.5               # kg; inertia from a uniform plate (≈ HUSKY's deck)
+    grip_tape_friction: float = 1.5      # sliding μ of the deck top (paper: "increased friction")
+    # Trucks.
+    wheelbase: float = 0.36              # m, between the axles
+    truck_height: float = 0.053          # m, deck underside to axle ("mid" trucks)
+    pivot_angle_deg: float = 45.0        # λ above the deck plane; real baseplates are 40–50°
+    pivot_stiffness: float = 40.0        # N·m/rad per truck (centring bushings)
+    pivot_damping: float = 1.0           # N·m·s/rad per truck
+    pivot_range: float = 0.35            # rad, hanger travel either way
+    baseplate_mass: float = 0.15         # kg each, fixed to the deck
+    hanger_mass: float = 0.22            # kg each
+    # Wheels: 54 mm street wheels with bearings.
+    track: float = 0.17                  # m, between the wheel centres on one axle
+    wheel_radius: float = 0.027          # m
+    wheel_width: float = 0.032           # m
+    wheel_mass: float = 0.12             # kg
+    wheel_friction: float = 0.9          # sliding μ, urethane on concrete
+    rolling_resistance: float = 0.008    # dimensionless c_rr; MuJoCo's rolling μ = c_rr · r
+    bearing_damping: float = 2e-5        # N·m·s/rad
+
+    @property
+    def pivot_angle(self) -> float:
+        return math.radians(self.pivot_angle_deg)
+
+    @property
+    def rolling_friction(self) -> float:
+        """MuJoCo rolling friction coefficient (m): torque = μ_roll · normal force."""
+        return self.rolling_resistance * self.wheel_radius
+
+    @property
+    def axle_below_deck_centre(self) -> float:
+        return self.deck_thickness / 2 + self.truck_height
+
+    @property
+    def deck_centre_height(self) -> float:
+        """Height of the deck centre above the ground at rest (m)."""
+        return self.wheel_radius + self.axle_below_deck_centre
+
+    @property
+    def deck_top_height(self) -> float:
+        return self.deck_centre_height + self.deck_thickness / 2
+
+    @property
+    def mass(self) -> float:
+        return self.deck_mass + 2 * (self.baseplate_mass + self.hanger_mass) + 4 * self.wheel_mass
+
+    def steer_angle(self, lean: float) -> float:
+        """Geometric steer of each truck (rad) for a deck lean γ (rad): atan(tan λ · sin γ)."""
+        return math.atan(math.tan(self.pivot_angle) * math.sin(lean))
+
+
+DEFAULT = SkateboardSpec()
+
+DECK_BODY = "deck"
+DECK_GEOM = "deck"
+DECK_SITE = "deck"
+TRUCKS = ("front", "rear")
+WHEELS = ("front_left", "front_right", "rear_left", "rear_right")

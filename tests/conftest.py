@@ -1,0 +1,39 @@
+import skaterl  # noqa: F401  (first: picks the headless GL backend before mujoco loads)
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from skaterl.models import scene
+
+
+def quat_roll(q) -> float:
+    return math.atan2(2 * (q[0] * q[1] + q[2] * q[3]), 1 - 2 * (q[1] ** 2 + q[2] ** 2))
+
+
+def quat_yaw(q) -> float:
+    return math.atan2(2 * (q[0] * q[3] + q[1] * q[2]), 1 - 2 * (q[2] ** 2 + q[3] ** 2))
+
+
+def step_for(model: mujoco.MjModel, data: mujoco.MjData, seconds: float, before_step=None):
+    for i in range(int(round(seconds / model.opt.timestep))):
+        if before_step is not None:
+            before_step(i)
+        mujoco.mj_step(model, data)
+
+
+@pytest.fixture(scope="session")
+def skate_scene():
+    return scene.load("skate")
+
+
+@pytest.fixture(scope="session")
+def board_scene():
+    return scene.load("board")
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(0)

@@ -1,0 +1,67 @@
+import mujoco
+import numpy as np
+import pytest
+
+from conftest import quat_roll, step_for
+from skaterl import render
+from skaterl.models import scene
+from skaterl.specs import reemc
+from skaterl.specs import skateboard as board
+
+
+def _touching(model, data, geom_a, geom_b):
+    a, b = model.geom(geom_a).id, model.geom(geom_b).id
+    return any({c.geom1, c.geom2} == {a, b} for c in data.contact[:data.ncon])
+
+
+def test_home_keyframe_has_right_foot_on_the_deck_and_left_foot_beside_it(skate_scene):
+    model = skate_scene.model
+    data = scene.home_data(skate_scene)
+    right = data.site_xpos[model.site("right_sole").id]
+    left = data.site_xpos[model.site("left_sole").id]
+    deck = data.xpos[model.body(board.DECK_BODY).id]
+    assert right[2] == pytest.approx(board.DEFAULT.deck_top_height, abs=1e-6)
+    assert left[2] == pytest.approx(0.0, abs=1e-6)
+    foot_box = data.geom_xpos[model.geom("right_foot").id]
+    assert foot_box[1] == pytest.approx(deck[1], abs=1e-6)          # centred across the deck
+    assert foot_box[0] - deck[0] == pytest.approx(scene.RIGHT_FOOT_ON_DECK_X, abs=1e-6)
+    left_box = data.geom_xpos[model.geom("left_foot").id]
+    gap = (left_box[1] - reemc.FOOT_BOX_HALF[1]) - (deck[1] + board.DEFAULT.deck_width / 2)
+    assert gap > 0.04                                               # clear of the deck edge
+
+
+@pytest.mark.parametrize("scene_name", ("stand", "skate"))
+def test_robot_stands_5_s_under_the_default_pose_servos(scene_name):
+    sc = scene.load(scene_name)
+    model = sc.model
+    data = scene.home_data(sc)
+    base = model.body("base_link").id
+    start = data.xpos[base].copy()
+    step_for(model, data, 5.0)
+    assert data.xpos[base][2] > 0.75
+    up = data.xmat[base].reshape(3, 3)[:, 2]
+    assert up[2] > np.cos(np.radians(5))
+    assert np.linalg.norm(data.xpos[base][:2] - start[:2]) < 0.03
+    assert np.linalg.norm(data.qvel[:6]) < 0.05                     # at rest, not falling slowly
+    assert _touching(model, data, "left_foot", "floor")
+    if scene_name == "skate":
+        assert _touching(model, data, "right_foot", board.DECK_GEOM)
+        assert not _touching(model, data, "right_foot", "floor")
+
+
+def test_board_does_not_creep_away_under_the_standing_robot(skate_scene):
+    model = skate_scene.model
+    data = scene.home_data(skate_scene)
+    deck = model.body(board.DECK_BODY).id
+    start = data.xpos[deck].copy()
+    step_for(model, data, 5.0)
+    assert np.linalg.norm(data.xpos[deck] - start) < 0.01
+    assert abs(quat_roll(data.qpos[model.joint("deck_free").qposadr[0] + 3:][:4])) < 0.03
+
+
+def test_scene_renders_offscreen_to_png(tmp_path, skate_scene):
+    data = scene.home_data(skate_scene)
+    frame = render.render_frame(render.make_renderer(skate_scene.model, 160, 120), data, "side")
+    assert frame.shape == (120, 160, 3) and frame.std() > 10     # a picture, not a blank
+    path = render.write_png(tmp_path / "scene.png", frame)
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
