@@ -59,6 +59,14 @@ def test_board_does_not_creep_away_under_the_standing_robot(skate_scene):
     assert abs(quat_roll(data.qpos[model.joint("deck_free").qposadr[0] + 3:][:4])) < 0.03
 
 
+def _gl_library_missing():
+    import ctypes.util
+    import os
+    return os.environ.get("MUJOCO_GL") == "osmesa" and ctypes.util.find_library("OSMesa") is None
+
+
+@pytest.mark.skipif(_gl_library_missing(), reason="OSMesa is not installed (apt install "
+                    "libosmesa6); .ci/run installs it")
 def test_scene_renders_offscreen_to_png(tmp_path, skate_scene):
     data = scene.home_data(skate_scene)
     frame = render.render_frame(render.make_renderer(skate_scene.model, 160, 120), data, "side")

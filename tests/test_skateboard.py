@@ -28,12 +28,22 @@ def _lean_torque(model, data, torque):
     return apply
 
 
-def _steer(model, data, truck):
-    """Hanger yaw relative to the deck (rad), positive = wheels point left."""
+def _hanger_in_deck(model, data, truck):
     deck = data.xmat[model.body(board.DECK_BODY).id].reshape(3, 3)
     hanger = data.xmat[model.body(f"{truck}_truck").id].reshape(3, 3)
-    rel = deck.T @ hanger
+    return deck.T @ hanger
+
+
+def _steer(model, data, truck):
+    """Hanger yaw relative to the deck (rad), positive = wheels point left."""
+    rel = _hanger_in_deck(model, data, truck)
     return math.atan2(-rel[0, 1], rel[1, 1])
+
+
+def _lean_over_truck(model, data, truck):
+    """Roll of the deck relative to the hanger (rad), > 0 = right edge down."""
+    rel = _hanger_in_deck(model, data, truck)
+    return -math.atan2(rel[2, 1], rel[1, 1])
 
 
 def test_board_dimensions_and_mass_are_a_real_street_deck(board_scene):
@@ -66,8 +76,9 @@ def test_tilted_deck_turns_toward_the_lean(board_scene, torque):
     assert np.sign(yaw_rate) == -np.sign(lean)    # left edge down (lean < 0) turns left
     front, rear = _steer(model, data, "front"), _steer(model, data, "rear")
     assert front == pytest.approx(-rear, rel=0.1)
-    # Lean-to-steer from the kingpin geometry: tan σ = tan λ · sin γ.
-    assert front == pytest.approx(SPEC.steer_angle(-lean), rel=0.15)
+    # Lean-to-steer from the kingpin geometry: tan σ = tan λ · sin γ, γ the lean over the truck.
+    assert front == pytest.approx(SPEC.steer_angle(-_lean_over_truck(model, data, "front")),
+                                  rel=0.05)
     # Kinematic bicycle: yaw rate = v · 2 tan σ / wheelbase.
     assert yaw_rate == pytest.approx(data.qvel[0] * 2 * math.tan(front) / SPEC.wheelbase,
                                      rel=0.15)
@@ -98,6 +109,6 @@ def test_wheels_only_touch_the_floor(board_scene):
     feet_bits = 2   # feet and deck-top contact bit
     for wheel in board.WHEELS:
         g = model.geom(f"{wheel}_wheel").id
-        assert model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CYLINDER
+        assert model.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE
         assert model.geom_conaffinity[g] & model.geom_contype[floor]
         assert not (model.geom_conaffinity[g] & feet_bits) and model.geom_contype[g] == 0

@@ -7,8 +7,6 @@ is visual. `weld_upper_body` turns the full 30-DoF robot into the paper's 12-DoF
 
 from __future__ import annotations
 
-import math
-
 import mujoco
 import numpy as np
 
@@ -35,10 +33,9 @@ def _visual(body, **kw):
     return body.add_geom(contype=0, conaffinity=0, group=_VISUAL_GROUP, density=0, **kw)
 
 
-def _collision(body, name, half, pos, quat=(1, 0, 0, 0), contype=0, friction=None):
-    geom = body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=half, pos=pos, quat=quat,
-                         contype=contype, conaffinity=FLOOR_BIT, group=_COLLISION_GROUP,
-                         density=0, rgba=(0.8, 0.3, 0.3, 0.4))
+def _collision(body, name, contype=0, friction=None, **shape):
+    geom = body.add_geom(name=name, contype=contype, conaffinity=FLOOR_BIT,
+                         group=_COLLISION_GROUP, density=0, rgba=(0.8, 0.3, 0.3, 0.4), **shape)
     if friction is not None:
         geom.friction = (friction, 0.005, 0.0001)
     return geom
@@ -80,13 +77,14 @@ def _add_link_visuals(body, link: reemc.Link, children: list[reemc.Link]):
 def _add_leg_collision(body, link: reemc.Link):
     side = "left" if "_left_" in link.name else "right"
     index = int(link.name.split("_")[2])
-    if index in (3, 4):   # thigh, shank: box turned 90° about the link y axis
-        quat = (math.sqrt(0.5), 0, math.sqrt(0.5) * (1 if side == "left" else -1), 0)
-        _collision(body, f"{side}_{'thigh' if index == 3 else 'shank'}", reemc.LEG_BOX_HALF,
-                   reemc.leg_box_pos(side), quat)
+    if index in (3, 4):   # thigh, shank
+        _collision(body, f"{side}_{'thigh' if index == 3 else 'shank'}",
+                   type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=(reemc.LEG_CAPSULE_RADIUS, 0, 0),
+                   fromto=reemc.leg_capsule_fromto(side))
     elif index == 6:
-        _collision(body, f"{side}_foot", reemc.FOOT_BOX_HALF, reemc.foot_box_pos(side),
-                   contype=DECK_TOP_BIT, friction=reemc.FOOT_FRICTION)
+        _collision(body, f"{side}_foot", contype=DECK_TOP_BIT, friction=reemc.FOOT_FRICTION,
+                   type=mujoco.mjtGeom.mjGEOM_BOX, size=reemc.FOOT_BOX_HALF,
+                   pos=reemc.foot_box_pos(side))
         sole_quat = rpy_to_quat(reemc.SOLE_ORIGIN_RPY)
         body.add_site(name=reemc.SOLE_SITES[side], pos=reemc.SOLE_ORIGIN_XYZ, quat=sole_quat,
                       size=(0.01, 0, 0), group=4)
@@ -116,7 +114,9 @@ def add_reemc(parent_body, spec: mujoco.MjSpec) -> mujoco.MjsBody:
         if link.joint is None:
             body.add_freejoint(name="floating_base")
             body.add_site(name=reemc.IMU_SITE, size=(0.01, 0, 0), group=4)
-            _collision(body, "pelvis", reemc.PELVIS_BOX_HALF, reemc.PELVIS_BOX_POS)
+            _collision(body, "pelvis", type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+                       size=(reemc.PELVIS_CAPSULE_RADIUS, 0, 0),
+                       fromto=reemc.pelvis_capsule_fromto())
         else:
             joint = link.joint
             servo = reemc.servo_for(joint.name)

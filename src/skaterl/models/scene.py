@@ -5,7 +5,8 @@
     board  the skateboard alone
 
 Robot variants: `legs` (the paper's: 12 actuated leg joints, upper body welded) and `full`
-(all 30 joints, each with a position servo). Physics: 4 ms steps, implicit-fast integration.
+(all 30 joints, each with a position servo). Physics: 4 ms steps, implicit-fast integration,
+Newton solver with elliptic friction cones.
 """
 
 from __future__ import annotations
@@ -154,6 +155,7 @@ def build_spec(scene: str = "skate", robot: str = "legs") -> mujoco.MjSpec:
     spec.option.timestep = SIM_DT
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.solver = mujoco.mjtSolver.mjSOL_NEWTON
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC     # fewer rows than pyramidal: ~20% faster
     spec.option.iterations = SOLVER_ITERATIONS
     spec.option.ls_iterations = LS_ITERATIONS
     spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET   # NaN stays visible

@@ -1,8 +1,8 @@
 """The skateboard as MJCF elements: deck (free body), two kingpin trucks, four wheels.
 
 Geometry every backend collides: the deck is a box (collides with the floor plane and the
-robot's foot boxes); the wheels are cylinders that only the floor plane may touch (MJX's JAX
-collider has no cylinder–box function). Trucks and baseplates are visual.
+robot's foot boxes); the wheels collide as spheres and only with the floor plane (drawn as
+cylinders). Trucks and baseplates are visual.
 """
 
 from __future__ import annotations
@@ -87,9 +87,11 @@ def add_skateboard(parent_body, spec: mujoco.MjSpec, pos=(0.0, 0.0, None),
             wheel.inertia = (i_tilt, i_spin, i_tilt)
             wheel.add_joint(name=f"{name}_wheel_spin", type=mujoco.mjtJoint.mjJNT_HINGE,
                             axis=(0, 1, 0), damping=params.bearing_damping)
-            wheel.add_geom(name=f"{name}_wheel", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                           size=(r, w / 2, 0), quat=(math.sqrt(0.5), math.sqrt(0.5), 0, 0),
-                           contype=0, conaffinity=FLOOR_BIT, condim=6, group=3, density=0,
+            # Contact shape: a sphere of the wheel radius, i.e. a fully crowned wheel. It
+            # touches the floor at one point (a cylinder makes two), which keeps the contact
+            # count and MJX's collision cost low; the spin hinge stops it rolling sideways.
+            wheel.add_geom(name=f"{name}_wheel", type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                           size=(r, 0, 0), contype=0, conaffinity=FLOOR_BIT, condim=6, group=3, density=0,
                            friction=(params.wheel_friction, 0.001, params.rolling_friction),
                            rgba=(0.8, 0.3, 0.3, 0.4))
             wheel.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=(r, w / 2, 0),

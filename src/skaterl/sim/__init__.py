@@ -1,0 +1,60 @@
+"""Physics backends behind one interface: `make_backend(name, model, n_substeps)`."""
+
+from __future__ import annotations
+
+import importlib.util
+
+import jax
+import mujoco
+
+from skaterl.sim.base import Backend, Measurements, SimState
+
+BACKENDS = ("cpu", "mjx", "warp")
+
+
+class BackendUnavailableError(RuntimeError):
+    pass
+
+
+def _has_nvidia_gpu() -> bool:
+    try:
+        return any(d.platform == "gpu" for d in jax.devices())
+    except RuntimeError:
+        return False
+
+
+def warp_unavailable_reason() -> str | None:
+    """Why the `warp` backend cannot run here, or None if it can."""
+    if importlib.util.find_spec("warp") is None or importlib.util.find_spec("mujoco_warp") is None:
+        return "MuJoCo Warp is not installed (pip install 'skaterl[gpu]')"
+    if not _has_nvidia_gpu():
+        return f"it needs an NVIDIA GPU and JAX sees only {sorted({d.platform for d in jax.devices()})}"
+    return None
+
+
+def available_backends() -> tuple[str, ...]:
+    return tuple(b for b in BACKENDS if b != "warp" or warp_unavailable_reason() is None)
+
+
+def make_backend(name: str, model: mujoco.MjModel, n_substeps: int, **options) -> Backend:
+    """`cpu` (C MuJoCo, options: nthread, world_models), `mjx` or `warp` (options: naconmax,
+    njmax for warp's per-batch buffers)."""
+    if name not in BACKENDS:
+        raise ValueError(f"unknown backend {name!r}; choose one of {', '.join(BACKENDS)}")
+    if name == "cpu":
+        from skaterl.sim.cpu import CpuBackend
+        return CpuBackend(model, n_substeps, **options)
+    if name == "warp":
+        reason = warp_unavailable_reason()
+        if reason is not None:
+            raise BackendUnavailableError(
+                f"backend 'warp' is unavailable: {reason}; available here: "
+                f"{', '.join(available_backends())}")
+        from skaterl.sim.mjx_backend import WarpBackend
+        return WarpBackend(model, n_substeps, **options)
+    from skaterl.sim.mjx_backend import MjxBackend
+    return MjxBackend(model, n_substeps, **options)
+
+
+__all__ = ["BACKENDS", "Backend", "BackendUnavailableError", "Measurements", "SimState",
+           "available_backends", "make_backend", "warp_unavailable_reason"]

@@ -1,0 +1,22 @@
+"""Backend throughput benchmark: `python bench/backends.py [--batch 64 256 1024] [--out F]`.
+
+The same as `skaterl bench`; prints the table and writes JSON (default bench/results.json).
+"""
+
+import argparse
+
+import skaterl  # noqa: F401
+from skaterl import bench
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--batch", type=int, nargs="+", default=[64, 256, 1024])
+    parser.add_argument("--backends", nargs="+", default=None)
+    parser.add_argument("--steps", type=int, default=10, help="control steps timed per row")
+    parser.add_argument("--out", default="bench/results.json")
+    args = parser.parse_args()
+    print(bench.HEADER)
+    result = bench.run(backends=args.backends, batch_sizes=tuple(args.batch),
+                       control_steps=args.steps, out=args.out)
+    print()
+    print(bench.format_table(result))

@@ -1,0 +1,166 @@
+"""Physics throughput of every available backend against the raw `mujoco.rollout` ceiling.
+
+For each batch size: the ceiling (C MuJoCo through `mujoco.rollout`, no JAX, same threads,
+same model, controls held for `n_substeps` like a control step), then each backend's
+jitted, vmapped control step run inside `lax.scan` (as PPO's unroll runs it), both with the
+solver started cold at each control step, fastest of 3 timed runs. Reported:
+physics steps/s, control steps/s, the first-call compile time of one control step, and the
+ratios cpu/mjx and cpu/ceiling, all from the same run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import pathlib
+import platform
+import time
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from skaterl import sim
+from skaterl.models import scene
+
+
+REPEATS = 3     # each row reports the fastest of 3 timed runs
+
+
+@dataclasses.dataclass
+class Row:
+    backend: str
+    batch: int
+    physics_steps_per_s: float
+    control_steps_per_s: float
+    compile_s: float | None
+
+
+def _home_state(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_forward(model, data)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty(mujoco.mj_stateSize(model, spec))
+    mujoco.mj_getState(model, data, state, spec)
+    return state, data.ctrl.copy()
+
+
+def ceiling(model, batch, n_substeps, control_steps, nthread) -> Row:
+    state, ctrl = _home_state(model)
+    states = np.tile(state, (batch, 1))
+    controls = np.tile(ctrl, (batch, n_substeps, 1))
+    datas = [mujoco.MjData(model) for _ in range(nthread)]
+    warmstart = np.zeros((batch, model.nv))
+    with rollout.Rollout(nthread=nthread) as pool:
+        pool.rollout(model, datas, states, controls)          # warm up the thread pool
+        elapsed = np.inf
+        for _ in range(REPEATS):
+            start = time.perf_counter()
+            for _ in range(control_steps):
+                out, _ = pool.rollout(model, datas, states, controls,
+                                      initial_warmstart=warmstart)
+                states = np.ascontiguousarray(out[:, -1])
+            elapsed = min(elapsed, time.perf_counter() - start)
+    return Row("ceiling", batch, batch * n_substeps * control_steps / elapsed,
+               batch * control_steps / elapsed, None)
+
+
+def backend_row(name, model, batch, n_substeps, control_steps, nthread) -> Row:
+    options = {"nthread": nthread} if name == "cpu" else {}
+    backend = sim.make_backend(name, model, n_substeps, **options)
+    key = model.key("home")
+    qpos = jnp.tile(jnp.asarray(key.qpos), (batch, 1))
+    ctrl = jnp.tile(jnp.asarray(key.ctrl), (batch, 1))
+    state = jax.jit(jax.vmap(backend.init))(qpos, jnp.zeros((batch, model.nv)), ctrl)
+
+    def unroll(s, length):
+        step = jax.vmap(backend.step)
+        return jax.lax.scan(lambda c, _: (step(c, ctrl), None), s, None, length=length)[0]
+
+    one_step = jax.jit(jax.vmap(backend.step))
+    start = time.perf_counter()
+    compiled = one_step.lower(state, ctrl).compile()
+    compile_s = time.perf_counter() - start
+    jax.block_until_ready(compiled(state, ctrl))
+    run = jax.jit(unroll, static_argnums=1)
+    state = jax.block_until_ready(run(state, control_steps))   # compile and warm up
+    elapsed = np.inf
+    for _ in range(REPEATS):
+        start = time.perf_counter()
+        state = jax.block_until_ready(run(state, control_steps))
+        elapsed = min(elapsed, time.perf_counter() - start)
+    if bool(jnp.any(state.diverged)):
+        raise RuntimeError(f"backend {name} diverged during the benchmark")
+    return Row(name, batch, batch * n_substeps * control_steps / elapsed,
+               batch * control_steps / elapsed, compile_s)
+
+
+def run(scene_name="skate", backends=None, batch_sizes=(64, 256, 1024), n_substeps=5,
+        control_steps=10, nthread=None, out=None, log=print) -> dict:
+    backends = tuple(backends or sim.available_backends())
+    for name in backends:
+        if name not in sim.BACKENDS:
+            raise ValueError(f"unknown backend {name!r}; choose from {', '.join(sim.BACKENDS)}")
+    nthread = nthread or os.cpu_count() or 1
+    model = scene.load(scene_name).model
+    rows = []
+    for batch in batch_sizes:
+        rows.append(ceiling(model, batch, n_substeps, control_steps, nthread))
+        log(_format_row(rows[-1]))
+        for name in backends:
+            rows.append(backend_row(name, model, batch, n_substeps, control_steps, nthread))
+            log(_format_row(rows[-1]))
+    result = {
+        "scene": scene_name, "n_substeps": n_substeps, "control_steps": control_steps,
+        "nthread": nthread, "machine": _machine(),
+        "rows": [dataclasses.asdict(r) for r in rows], "ratios": _ratios(rows),
+    }
+    if out is not None:
+        path = pathlib.Path(out)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(result, indent=2))
+    return result
+
+
+def _ratios(rows):
+    by = {(r.backend, r.batch): r.physics_steps_per_s for r in rows}
+    ratios = []
+    for batch in sorted({r.batch for r in rows}):
+        entry = {"batch": batch}
+        if ("cpu", batch) in by:
+            entry["cpu_over_ceiling"] = by[("cpu", batch)] / by[("ceiling", batch)]
+            for other in ("mjx", "warp"):
+                if (other, batch) in by:
+                    entry[f"cpu_over_{other}"] = by[("cpu", batch)] / by[(other, batch)]
+        ratios.append(entry)
+    return ratios
+
+
+def _machine():
+    return {"cpu_count": os.cpu_count(), "platform": platform.platform(),
+            "jax_devices": [str(d) for d in jax.devices()], "mujoco": mujoco.__version__,
+            "jax": jax.__version__}
+
+
+def _format_row(r: Row) -> str:
+    compile_s = "" if r.compile_s is None else f"{r.compile_s:8.1f}"
+    return (f"{r.backend:>8} {r.batch:>6} {r.physics_steps_per_s:>14,.0f} "
+            f"{r.control_steps_per_s:>14,.0f} {compile_s:>9}")
+
+
+HEADER = f"{'backend':>8} {'batch':>6} {'physics/s':>14} {'control/s':>14} {'compile s':>9}"
+
+
+def format_table(result: dict) -> str:
+    lines = [HEADER]
+    lines += [_format_row(Row(**r)) for r in result["rows"]]
+    lines.append("")
+    for entry in result["ratios"]:
+        parts = [f"batch {entry['batch']}:"]
+        parts += [f"{k} = {v:.2f}" for k, v in entry.items() if k != "batch"]
+        lines.append("  ".join(parts))
+    return "\n".join(lines)

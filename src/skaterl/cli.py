@@ -1,0 +1,102 @@
+"""`skaterl` command line: parses arguments and calls the library, nothing more."""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import sys
+
+import skaterl  # noqa: F401  (sets up headless rendering before mujoco loads)
+
+
+def _demo(args) -> int:
+    from skaterl import demo, render
+    print("skaterl: REEM-C on a skateboard (right foot on the deck, left foot on the ground)")
+    try:
+        path = demo.render_scene(pathlib.Path(args.out) / "skate_scene.png")
+        print(f"wrote {path}")
+    except render.RenderError as err:
+        print(f"skipped the picture: {err}")
+    report = demo.stand_on_board(args.seconds)
+    print("\n".join(report.lines()))
+    return 0 if report.stood else 1
+
+
+def _render_scene(args) -> int:
+    from skaterl import demo
+    print(f"wrote {demo.render_scene(args.out, args.scene, args.camera, args.width, args.height)}")
+    return 0
+
+
+def _bench(args) -> int:
+    from skaterl import bench
+    print(bench.HEADER)
+    result = bench.run(scene_name=args.scene, backends=args.backends,
+                       batch_sizes=tuple(args.batch), control_steps=args.steps,
+                       nthread=args.threads, out=args.out)
+    print()
+    print(bench.format_table(result))
+    print(f"\nwrote {args.out}")
+    return 0
+
+
+def _export_mjcf(args) -> int:
+    from skaterl.models import scene
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for name in scene.SCENES:
+        for robot in scene.ROBOT_VARIANTS if name != "board" else ("legs",):
+            path = out / (f"{name}.xml" if name == "board" else f"{name}_{robot}.xml")
+            path.write_text(scene.load(name, robot).xml)
+            print(f"wrote {path}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from skaterl.models import scene
+    from skaterl.sim import BACKENDS
+
+    parser = argparse.ArgumentParser(prog="skaterl", description=__doc__)
+    parser.add_argument("--version", action="version", version=skaterl.__version__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("demo", help="render the skate scene and stand on the board, measured")
+    p.add_argument("--seconds", type=float, default=5.0)
+    p.add_argument("--out", default="out", help="folder for the picture")
+    p.set_defaults(run=_demo)
+
+    p = sub.add_parser("render-scene", help="write a PNG of a scene (headless)")
+    p.add_argument("--scene", default="skate", choices=scene.SCENES)
+    p.add_argument("--camera", default="side")
+    p.add_argument("--width", type=int, default=960)
+    p.add_argument("--height", type=int, default=720)
+    p.add_argument("--out", default="out/scene.png")
+    p.set_defaults(run=_render_scene)
+
+    p = sub.add_parser("bench", help="physics throughput of each backend vs the rollout ceiling")
+    p.add_argument("--scene", default="skate", choices=scene.SCENES[:2])
+    p.add_argument("--backends", nargs="+", choices=BACKENDS, default=None,
+                   help="default: every backend available here")
+    p.add_argument("--batch", type=int, nargs="+", default=[64, 256, 1024])
+    p.add_argument("--steps", type=int, default=10, help="control steps timed per row")
+    p.add_argument("--threads", type=int, default=None, help="cpu threads (default: all cores)")
+    p.add_argument("--out", default="bench/results.json")
+    p.set_defaults(run=_bench)
+
+    p = sub.add_parser("export-mjcf", help="write every scene as an MJCF file")
+    p.add_argument("--out", default="out/mjcf")
+    p.set_defaults(run=_export_mjcf)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except (ValueError, RuntimeError) as err:
+        print(f"skaterl {args.command}: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

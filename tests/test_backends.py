@@ -1,0 +1,199 @@
+"""The three physics backends behind one interface: equivalence, divergence, batching, errors."""
+
+import copy
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+import pytest
+
+from skaterl import sim
+from skaterl.sim import cpu as cpu_backend
+from skaterl.specs import skateboard as board
+
+N_SUBSTEPS = 5
+N_CONTROL_STEPS = 10          # 50 physics steps
+N_WORLDS = 3
+
+# Which sensors are kinematic (compared tightly) and which measure forces.
+_FORCE_SENSORS = {int(mujoco.mjtSensor.mjSENS_TOUCH), int(mujoco.mjtSensor.mjSENS_ACTUATORFRC),
+                  int(mujoco.mjtSensor.mjSENS_ACCELEROMETER)}
+
+
+def _controls(model, seed=0):
+    """Home-pose servo targets plus a smooth, world-specific wobble (rad)."""
+    rng = np.random.default_rng(seed)
+    phase = rng.uniform(0, 2 * np.pi, (N_WORLDS, 1, model.nu))
+    t = np.arange(N_CONTROL_STEPS)[None, :, None] * 0.02
+    wobble = 0.05 * np.sin(2 * np.pi * 1.5 * t + phase)
+    return model.key("home").ctrl[None, None] + wobble      # (worlds, steps, nu)
+
+
+_JITTED = {}
+
+
+def _jitted(backend):
+    """One compiled (init, step) pair per backend object: MJX compiles take a minute."""
+    if backend not in _JITTED:
+        _JITTED[backend] = (jax.jit(jax.vmap(backend.init)), jax.jit(jax.vmap(backend.step)))
+    return _JITTED[backend]
+
+
+def _rollout(backend, model, controls):
+    key = model.key("home")
+    qpos = jnp.tile(jnp.asarray(key.qpos), (N_WORLDS, 1))
+    init, step = _jitted(backend)
+    state = init(qpos, jnp.zeros((N_WORLDS, model.nv)), jnp.asarray(controls[:, 0]))
+    trajectory = []
+    for k in range(controls.shape[1]):
+        state = step(state, jnp.asarray(controls[:, k]))
+        trajectory.append(jax.device_get(state))
+    return trajectory
+
+
+def _position_error_m(model, qpos_a, qpos_b):
+    """|Δqpos| with wheel angles turned into rolled distance (rad × wheel radius)."""
+    err = np.abs(np.asarray(qpos_a, float) - np.asarray(qpos_b, float))
+    for wheel in board.WHEELS:
+        adr = model.joint(f"{wheel}_wheel_spin").qposadr[0]
+        err[..., adr] *= board.DEFAULT.wheel_radius
+    return err
+
+
+@pytest.fixture(scope="module")
+def model(skate_scene):
+    return skate_scene.model
+
+
+@pytest.fixture(scope="module")
+def mjx_backend(model):
+    return sim.make_backend("mjx", model, N_SUBSTEPS)
+
+
+@pytest.fixture(scope="module")
+def cpu_trajectory(model):
+    return _rollout(sim.make_backend("cpu", model, N_SUBSTEPS), model, _controls(model))
+
+
+def _assert_agree(model, reference, other):
+    """qpos within 2 mm / 2 mrad after 50 steps: MJX runs in float32 with its own collision
+    and solver code, while C MuJoCo runs in float64; the robot stands still, so a real
+    mismatch (wrong model, wrong control order, wrong substep count) shows as centimetres."""
+    kinematic = np.concatenate([
+        np.arange(model.sensor_adr[i], model.sensor_adr[i] + model.sensor_dim[i])
+        for i in range(model.nsensor) if model.sensor_type[i] not in _FORCE_SENSORS])
+    forces = np.setdiff1d(np.arange(model.nsensordata), kinematic)
+    weight = model.body_subtreemass[0] * 9.81
+    for a, b in zip(reference, other):
+        qpos_err = _position_error_m(model, a.measurements.qpos, b.measurements.qpos)
+        assert qpos_err.max() < 2e-3
+        assert np.abs(a.measurements.qvel - b.measurements.qvel).max() < 0.05
+        sa, sb = np.asarray(a.measurements.sensordata), np.asarray(b.measurements.sensordata)
+        assert np.abs(sa[:, kinematic] - sb[:, kinematic]).max() < 0.05
+        # Contact and servo forces: within 2% of body weight (solver tolerance, not physics).
+        assert np.abs(sa[:, forces] - sb[:, forces]).max() < 0.02 * weight
+        np.testing.assert_allclose(a.measurements.time, b.measurements.time, atol=1e-5)
+
+
+def test_cpu_and_mjx_agree_for_the_first_50_physics_steps(model, mjx_backend, cpu_trajectory):
+    mjx_trajectory = _rollout(mjx_backend, model, _controls(model))
+    _assert_agree(model, cpu_trajectory, mjx_trajectory)
+    # The wobble moves the robot: the comparison is not of two resting states.
+    moved = _position_error_m(model, cpu_trajectory[-1].measurements.qpos,
+                              np.tile(model.key("home").qpos, (N_WORLDS, 1)))
+    assert moved.max() > 5e-3
+
+
+def test_warp_agrees_with_cpu_when_a_gpu_is_present(model, cpu_trajectory):
+    reason = sim.warp_unavailable_reason()
+    if reason is not None:
+        pytest.skip(f"warp backend not checked: {reason}")
+    warp = sim.make_backend("warp", model, N_SUBSTEPS)
+    _assert_agree(model, cpu_trajectory, _rollout(warp, model, _controls(model)))
+
+
+@pytest.mark.parametrize("name", ("cpu", "mjx"))
+def test_a_diverged_world_is_flagged_and_does_not_poison_the_batch(name, model, mjx_backend):
+    backend = mjx_backend if name == "mjx" else sim.make_backend("cpu", model, N_SUBSTEPS)
+    key = model.key("home")
+    qpos = np.tile(key.qpos, (N_WORLDS, 1))
+    qvel = np.zeros((N_WORLDS, model.nv))
+    qvel[1, 6] = np.nan                                      # one world's state is broken
+    ctrl = jnp.tile(jnp.asarray(key.ctrl), (N_WORLDS, 1))
+    init, step = _jitted(backend)
+    state = init(jnp.asarray(qpos), jnp.asarray(qvel), ctrl)
+    for _ in range(3):
+        state = step(state, ctrl)
+    diverged = np.asarray(state.diverged)
+    assert diverged.tolist() == [False, True, False]
+    healthy = np.asarray(state.measurements.qpos)[[0, 2]]
+    assert np.all(np.isfinite(healthy))
+    np.testing.assert_allclose(healthy[0], healthy[1], atol=1e-6)   # same start, same result
+
+
+def test_cpu_backend_runs_inside_jit_vmap_and_scan_with_per_world_models(model):
+    worlds = [model, _with_deck_mass(model, 3.0), _with_deck_mass(model, 6.0)]
+    backend = sim.make_backend("cpu", model, N_SUBSTEPS, world_models=worlds)
+    key = model.key("home")
+    qpos = jnp.tile(jnp.asarray(key.qpos), (N_WORLDS, 1))
+    qvel = jnp.zeros((N_WORLDS, model.nv)).at[:, 0].set(0.5)    # pelvis shoved forward
+    ctrl = jnp.tile(jnp.asarray(key.ctrl), (N_WORLDS, 1))
+
+    @jax.jit
+    def unroll(qpos, qvel):
+        state = jax.vmap(backend.init)(qpos, qvel, ctrl)
+        step = jax.vmap(backend.step)
+        return jax.lax.scan(lambda s, _: (step(s, ctrl), s.measurements.qpos[:, 0]),
+                            state, None, length=10)
+
+    final, xs = unroll(qpos, qvel)
+    assert xs.shape == (10, N_WORLDS)
+    # Each world equals plain C MuJoCo stepping with its own model; the backend starts every
+    # control step's solver cold (zero warm start), which keeps the batch deterministic.
+    for world, world_model in enumerate(worlds):
+        data = mujoco.MjData(world_model)
+        # The same float32-rounded inputs the jitted code received.
+        data.qpos[:], data.qvel[:] = np.asarray(qpos[world]), np.asarray(qvel[world])
+        data.ctrl[:] = np.asarray(ctrl[world])
+        for _ in range(10):
+            data.qacc_warmstart[:] = 0.0
+            for _ in range(N_SUBSTEPS):
+                mujoco.mj_step(world_model, data)
+        np.testing.assert_allclose(np.asarray(final.measurements.qpos[world]), data.qpos,
+                                   atol=1e-6)
+    decks = np.asarray(final.measurements.qpos[:, model.joint("deck_free").qposadr[0]])
+    assert len({round(float(x), 6) for x in decks}) == N_WORLDS    # the models differ
+
+
+def _with_deck_mass(model, mass):
+    randomised = copy.deepcopy(model)
+    randomised.body_mass[randomised.body(board.DECK_BODY).id] = mass
+    return randomised
+
+
+def test_double_precision_state_survives_the_float32_round_trip():
+    rng = np.random.default_rng(1)
+    x = rng.normal(size=1000) * 10.0 ** rng.integers(-3, 4, size=1000)
+    hi, lo = cpu_backend._split(x)
+    assert hi.dtype == lo.dtype == np.float32
+    np.testing.assert_allclose(cpu_backend._join(hi, lo), x, rtol=1e-13, atol=0)
+
+
+def test_unknown_backend_is_a_clear_error(model):
+    with pytest.raises(ValueError, match="unknown backend 'gpu'; choose one of cpu, mjx, warp"):
+        sim.make_backend("gpu", model, N_SUBSTEPS)
+
+
+def test_warp_without_a_gpu_is_a_clear_error(model):
+    if sim.warp_unavailable_reason() is None:
+        pytest.skip("a GPU with MuJoCo Warp is present")
+    with pytest.raises(sim.BackendUnavailableError, match="backend 'warp' is unavailable: .*; "
+                                                          "available here: cpu, mjx"):
+        sim.make_backend("warp", model, N_SUBSTEPS)
+
+
+@pytest.mark.parametrize("bad", (0, -1, 2.5))
+def test_substeps_must_be_a_positive_integer(model, bad):
+    with pytest.raises(ValueError, match="n_substeps must be a positive integer"):
+        sim.make_backend("cpu", model, bad)

@@ -1,0 +1,36 @@
+import pytest
+
+from skaterl import cli, demo
+
+
+def test_demo_stands_on_the_board_and_reports_it(tmp_path, capsys):
+    assert cli.main(["demo", "--seconds", "2", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "stood without falling" in out and "right foot on deck 100%" in out
+
+
+def test_stand_report_measures_the_weight_on_both_feet():
+    report = demo.stand_on_board(2.0)
+    total = report.mean_left_foot_force_n + report.mean_right_foot_force_n
+    assert total == pytest.approx(demo.robot_weight(), rel=0.03)
+    assert report.right_foot_on_deck_fraction == 1.0 and report.stood
+
+
+def test_export_mjcf_writes_files_that_mujoco_loads(tmp_path):
+    import mujoco
+    assert cli.main(["export-mjcf", "--out", str(tmp_path)]) == 0
+    files = sorted(p.name for p in tmp_path.glob("*.xml"))
+    assert files == ["board.xml", "skate_full.xml", "skate_legs.xml", "stand_full.xml",
+                     "stand_legs.xml"]
+    model = mujoco.MjModel.from_xml_path(str(tmp_path / "skate_legs.xml"))
+    assert model.nu == 12 and model.nkey == 1
+
+
+def test_bad_arguments_are_clear_errors(capsys):
+    assert cli.main(["render-scene", "--camera", "drone"]) == 2
+    assert "unknown camera 'drone'" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        cli.main(["render-scene", "--scene", "halfpipe"])
+    assert "invalid choice: 'halfpipe'" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        cli.main(["bench", "--backends", "gpu"])
