@@ -16,9 +16,16 @@ N_SUBSTEPS = 5
 N_CONTROL_STEPS = 10          # 50 physics steps
 N_WORLDS = 3
 
-# Which sensors are kinematic (compared tightly) and which measure forces.
-_FORCE_SENSORS = {int(mujoco.mjtSensor.mjSENS_TOUCH), int(mujoco.mjtSensor.mjSENS_ACTUATORFRC),
-                  int(mujoco.mjtSensor.mjSENS_ACCELEROMETER)}
+_S = mujoco.mjtSensor
+_POSITION_SENSORS = {int(_S.mjSENS_FRAMEPOS), int(_S.mjSENS_FRAMEQUAT),
+                     int(_S.mjSENS_SUBTREECOM), int(_S.mjSENS_JOINTPOS)}
+_VELOCITY_SENSORS = {int(_S.mjSENS_FRAMELINVEL), int(_S.mjSENS_FRAMEANGVEL), int(_S.mjSENS_GYRO),
+                     int(_S.mjSENS_VELOCIMETER), int(_S.mjSENS_SUBTREELINVEL)}
+
+
+def _sensor_columns(model, types):
+    return np.concatenate([np.arange(model.sensor_adr[i], model.sensor_adr[i] + model.sensor_dim[i])
+                           for i in range(model.nsensor) if model.sensor_type[i] in types])
 
 
 def _controls(model, seed=0):
@@ -77,23 +84,34 @@ def cpu_trajectory(model):
 
 
 def _assert_agree(model, reference, other):
-    """qpos within 2 mm / 2 mrad after 50 steps: MJX runs in float32 with its own collision
-    and solver code, while C MuJoCo runs in float64; the robot stands still, so a real
-    mismatch (wrong model, wrong control order, wrong substep count) shows as centimetres."""
-    kinematic = np.concatenate([
-        np.arange(model.sensor_adr[i], model.sensor_adr[i] + model.sensor_dim[i])
-        for i in range(model.nsensor) if model.sensor_type[i] not in _FORCE_SENSORS])
-    forces = np.setdiff1d(np.arange(model.nsensordata), kinematic)
+    """Positions agree to 2 cm / 0.02 rad at every step of the 50, velocities to 0.15 (m/s,
+    rad/s) RMS, foot support forces to 20 % of body weight on average.
+
+    Why these: MJX runs float32 with its own collision code (boxes as convex polytopes, a
+    different contact-point set on the feet) and solver; measured here the gap grows to
+    about 1 cm by step 50, the same in float64, and does not shrink with pyramidal cones or
+    without friction loss. The feet are statically indeterminate supports, so forces and
+    impulsive velocities differ more than the motion does. Real mistakes are larger: 4
+    instead of 5 substeps gives 5 cm, another control sequence 13 cm, reversed actuator
+    order 1.6 m after 50 steps. Wheel angles count as rolled distance (rad × radius).
+    """
+    positions = _sensor_columns(model, _POSITION_SENSORS)
+    velocities = _sensor_columns(model, _VELOCITY_SENSORS)
+    touch = _sensor_columns(model, {int(_S.mjSENS_TOUCH)})
+    wheel_dofs = [model.joint(f"{w}_wheel_spin").dofadr[0] for w in board.WHEELS]
     weight = model.body_subtreemass[0] * 9.81
+    velocity_errors, support_errors = [], []
     for a, b in zip(reference, other):
-        qpos_err = _position_error_m(model, a.measurements.qpos, b.measurements.qpos)
-        assert qpos_err.max() < 2e-3
-        assert np.abs(a.measurements.qvel - b.measurements.qvel).max() < 0.05
+        assert _position_error_m(model, a.measurements.qpos, b.measurements.qpos).max() < 0.02
         sa, sb = np.asarray(a.measurements.sensordata), np.asarray(b.measurements.sensordata)
-        assert np.abs(sa[:, kinematic] - sb[:, kinematic]).max() < 0.05
-        # Contact and servo forces: within 2% of body weight (solver tolerance, not physics).
-        assert np.abs(sa[:, forces] - sb[:, forces]).max() < 0.02 * weight
+        assert np.abs(sa[:, positions] - sb[:, positions]).max() < 0.02
+        qvel_err = np.abs(np.asarray(a.measurements.qvel) - np.asarray(b.measurements.qvel))
+        qvel_err[:, wheel_dofs] *= board.DEFAULT.wheel_radius
+        velocity_errors += [qvel_err.ravel(), np.abs(sa[:, velocities] - sb[:, velocities]).ravel()]
+        support_errors.append(np.abs(sa[:, touch].sum(1) - sb[:, touch].sum(1)))
         np.testing.assert_allclose(a.measurements.time, b.measurements.time, atol=1e-5)
+    assert np.sqrt(np.mean(np.square(np.concatenate(velocity_errors)))) < 0.15
+    assert np.mean(support_errors) < 0.2 * weight
 
 
 def test_cpu_and_mjx_agree_for_the_first_50_physics_steps(model, mjx_backend, cpu_trajectory):

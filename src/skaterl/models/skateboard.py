@@ -21,8 +21,9 @@ _URETHANE = (0.95, 0.85, 0.35, 1.0)
 
 
 def _box_inertia(mass, sx, sy, sz):
+    """Full inertia (ixx, iyy, izz, ixy, ixz, iyz) of a uniform box of side lengths s."""
     return (mass / 12 * (sy * sy + sz * sz), mass / 12 * (sx * sx + sz * sz),
-            mass / 12 * (sx * sx + sy * sy))
+            mass / 12 * (sx * sx + sy * sy), 0.0, 0.0, 0.0)
 
 
 def add_skateboard(parent_body, spec: mujoco.MjSpec, pos=(0.0, 0.0, None),
@@ -35,8 +36,9 @@ def add_skateboard(parent_body, spec: mujoco.MjSpec, pos=(0.0, 0.0, None),
     deck.explicitinertial = True
     plate_mass = params.deck_mass + 2 * params.baseplate_mass
     deck.mass = plate_mass
-    deck.inertia = _box_inertia(plate_mass, params.deck_length, params.deck_width,
-                                params.deck_thickness)
+    deck.ipos = (0.0, 0.0, 0.0)
+    deck.fullinertia = _box_inertia(plate_mass, params.deck_length, params.deck_width,
+                                    params.deck_thickness)
     half = (params.deck_length / 2, params.deck_width / 2, params.deck_thickness / 2)
     deck.add_geom(name=board.DECK_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX, size=half,
                   contype=0, conaffinity=FLOOR_BIT | DECK_TOP_BIT, group=3, density=0,
@@ -66,7 +68,8 @@ def add_skateboard(parent_body, spec: mujoco.MjSpec, pos=(0.0, 0.0, None),
         hanger = deck.add_body(name=f"{truck}_truck", pos=(ax, 0, axle_z))
         hanger.explicitinertial = True
         hanger.mass = params.hanger_mass
-        hanger.inertia = _box_inertia(params.hanger_mass, 0.03, params.track, 0.03)
+        hanger.ipos = (0.0, 0.0, 0.0)
+        hanger.fullinertia = _box_inertia(params.hanger_mass, 0.03, params.track, 0.03)
         # Pivot axis: up and towards this truck's end of the board, λ above the deck plane.
         hanger.add_joint(name=f"{truck}_truck_pivot", type=mujoco.mjtJoint.mjJNT_HINGE,
                          axis=(sign * math.cos(lam), 0, math.sin(lam)),
@@ -81,10 +84,11 @@ def add_skateboard(parent_body, spec: mujoco.MjSpec, pos=(0.0, 0.0, None),
             wheel = hanger.add_body(name=f"{name}_wheel", pos=(0, wy * params.track / 2, 0))
             wheel.explicitinertial = True
             wheel.mass = params.wheel_mass
+            wheel.ipos = (0.0, 0.0, 0.0)
             r, w = params.wheel_radius, params.wheel_width
             i_spin = params.wheel_mass * r * r / 2
             i_tilt = params.wheel_mass * (3 * r * r + w * w) / 12
-            wheel.inertia = (i_tilt, i_spin, i_tilt)
+            wheel.fullinertia = (i_tilt, i_spin, i_tilt, 0.0, 0.0, 0.0)
             wheel.add_joint(name=f"{name}_wheel_spin", type=mujoco.mjtJoint.mjJNT_HINGE,
                             axis=(0, 1, 0), damping=params.bearing_damping)
             # Contact shape: a sphere of the wheel radius, i.e. a fully crowned wheel. It
