@@ -215,3 +215,39 @@ def test_warp_without_a_gpu_is_a_clear_error(model):
 def test_substeps_must_be_a_positive_integer(model, bad):
     with pytest.raises(ValueError, match="n_substeps must be a positive integer"):
         sim.make_backend("cpu", model, bad)
+
+
+def test_cpu_params_give_each_world_the_model_with_those_fields(model):
+    """Per-world `params` (domain randomisation) step exactly like a model edited by hand."""
+    key = model.key("home")
+    backend = sim.make_backend("cpu", model, N_SUBSTEPS)
+    friction = np.tile(model.geom_friction, (N_WORLDS, 1, 1)).astype(np.float32)
+    friction[1] *= 0.3
+    mass = np.tile(model.body_mass, (N_WORLDS, 1)).astype(np.float32)
+    mass[2] *= 1.2
+    params = {"geom_friction": jnp.asarray(friction), "body_mass": jnp.asarray(mass)}
+    qpos = jnp.tile(jnp.asarray(key.qpos, jnp.float32), (N_WORLDS, 1))
+    ctrl = jnp.tile(jnp.asarray(key.ctrl, jnp.float32), (N_WORLDS, 1))
+    init, step = jax.jit(jax.vmap(backend.init)), jax.jit(jax.vmap(backend.step))
+    state = init(qpos, jnp.zeros((N_WORLDS, model.nv)), ctrl, params)
+    for _ in range(N_CONTROL_STEPS):
+        state = step(state, ctrl, params)
+    for world in range(N_WORLDS):
+        edited = copy.deepcopy(model)
+        edited.geom_friction[:], edited.body_mass[:] = friction[world], mass[world]
+        data = mujoco.MjData(edited)
+        data.qpos[:], data.ctrl[:] = np.asarray(qpos[world]), np.asarray(ctrl[world])
+        for k in range(N_CONTROL_STEPS * N_SUBSTEPS):
+            if k % N_SUBSTEPS == 0:
+                data.qacc_warmstart[:] = 0.0
+            mujoco.mj_step(edited, data)
+        np.testing.assert_allclose(state.measurements.qpos[world], data.qpos, atol=1e-6)
+    assert float(jnp.abs(state.measurements.qpos[0] - state.measurements.qpos[2]).max()) > 1e-3
+
+
+def test_params_outside_the_randomisable_fields_are_refused(model):
+    backend = sim.make_backend("cpu", model, N_SUBSTEPS)
+    with pytest.raises(ValueError, match="cannot be randomised.*geom_friction"):
+        backend.check_params({"opt_timestep": jnp.zeros(1)})
+    with pytest.raises(ValueError, match="shape"):
+        backend.check_params({"body_mass": jnp.zeros(3)})

@@ -52,6 +52,32 @@ def _export_mjcf(args) -> int:
     return 0
 
 
+def _train(args) -> int:
+    from skaterl import train
+    if args.resume:
+        config = train.load_run_config(args.resume)
+    else:
+        config = train.make_config(args.task, args.preset)
+    for key, value in (("backend", args.backend), ("seed", args.seed),
+                       ("run.runs_dir", args.runs_dir), ("run.name", args.name),
+                       ("distributed.coordinator", args.coordinator),
+                       ("distributed.num_processes", args.num_processes),
+                       ("distributed.process_id", args.process_id)):
+        if value is not None:
+            train.apply_override(config, f"{key}={value!r}" if isinstance(value, str)
+                                 else f"{key}={value}")
+    for assignment in args.set:
+        train.apply_override(config, assignment)
+    result = train.train(config, run_dir=args.resume, resume=bool(args.resume),
+                         progress=not args.no_progress)
+    if not result.finished:
+        print(f"stopped at iteration {result.iteration}; checkpoint written. Continue with:\n"
+              f"  skaterl train --resume {result.run_dir}")
+        return 130
+    print(f"trained {result.iteration} iterations: {result.run_dir}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from skaterl.models import scene
     from skaterl.sim import BACKENDS
@@ -83,6 +109,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="bench/results.json")
     p.set_defaults(run=_bench)
 
+    from skaterl.tasks import TASKS
+    from skaterl.train import PRESETS
+    p = sub.add_parser("train", help="train a policy with PPO (presets: paper, cpu, smoke)")
+    p.add_argument("--task", default="skate", choices=tuple(TASKS))
+    p.add_argument("--preset", default="cpu", choices=PRESETS)
+    p.add_argument("--backend", choices=BACKENDS, default=None, help="default: the preset's")
+    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override any config key, e.g. --set ppo.learning_rate=1e-4")
+    p.add_argument("--runs-dir", default=None, help="parent folder of run folders (run.runs_dir)")
+    p.add_argument("--name", default=None, help="run folder name (run.name)")
+    p.add_argument("--resume", default=None, metavar="RUN", help="continue the run in RUN")
+    p.add_argument("--coordinator", default=None, metavar="HOST:PORT",
+                   help="multi-host: address of process 0 (jax.distributed)")
+    p.add_argument("--num-processes", type=int, default=None)
+    p.add_argument("--process-id", type=int, default=None)
+    p.add_argument("--no-progress", action="store_true", help="no progress bar (log only)")
+    p.set_defaults(run=_train)
+
     p = sub.add_parser("export-mjcf", help="write every scene as an MJCF file")
     p.add_argument("--out", default="out/mjcf")
     p.set_defaults(run=_export_mjcf)
@@ -93,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)
-    except (ValueError, RuntimeError) as err:
+    except (ValueError, RuntimeError, OSError) as err:
         print(f"skaterl {args.command}: error: {err}", file=sys.stderr)
         return 2
 

@@ -3,6 +3,10 @@
 A backend steps one world; batching comes from `jax.vmap` (and `pmap`) around it, so the same
 jitted task and PPO code run on every backend. Sensor data are MuJoCo's: computed during the
 last physics substep (at most one `sim_dt` old), identically on every backend.
+
+Domain randomisation reaches physics as `params`: a dict of `MjModel` field overrides for one
+world, each the field's full array (e.g. `{"geom_friction": (ngeom, 3)}`). Only fields in
+`RANDOMISABLE_FIELDS` are accepted; every backend applies them the same way.
 """
 
 from __future__ import annotations
@@ -14,6 +18,10 @@ import jax
 import jax.numpy as jnp
 import mujoco
 from flax import struct
+
+RANDOMISABLE_FIELDS = ("geom_friction", "body_mass", "body_inertia", "jnt_stiffness",
+                       "dof_damping", "actuator_gainprm", "actuator_biasprm")
+Params = dict[str, jax.Array]
 
 
 @struct.dataclass
@@ -55,13 +63,31 @@ class Backend(abc.ABC):
         """Control period (s): n_substeps × the model's timestep."""
         return self.n_substeps * float(self.model.opt.timestep)
 
+    def check_params(self, params: Params | None) -> Params:
+        """`params` as a plain dict, each a field of `RANDOMISABLE_FIELDS` with the field's shape."""
+        params = dict(params or {})
+        for name, value in params.items():
+            if name not in RANDOMISABLE_FIELDS:
+                raise ValueError(f"model field {name!r} cannot be randomised; allowed: "
+                                 f"{', '.join(RANDOMISABLE_FIELDS)}")
+            want = getattr(self.model, name).shape
+            if tuple(jnp.shape(value)[-len(want):]) != tuple(want):
+                raise ValueError(f"params[{name!r}] has shape {jnp.shape(value)}, the model's "
+                                 f"field is {want}")
+        return params
+
     @abc.abstractmethod
-    def init(self, qpos: jax.Array, qvel: jax.Array, ctrl: jax.Array) -> SimState:
+    def init(self, qpos: jax.Array, qvel: jax.Array, ctrl: jax.Array,
+             params: Params | None = None) -> SimState:
         """A world at (qpos, qvel) with actuator inputs `ctrl`, sensors evaluated there."""
 
     @abc.abstractmethod
-    def step(self, state: SimState, ctrl: jax.Array) -> SimState:
-        """Advances one control period."""
+    def step(self, state: SimState, ctrl: jax.Array, params: Params | None = None) -> SimState:
+        """Advances one control period with this world's model `params` (None: the base model)."""
+
+    @abc.abstractmethod
+    def add_qvel(self, state: SimState, dqvel: jax.Array) -> SimState:
+        """The same world with `dqvel` added to its generalised velocity (a shove)."""
 
     def sensor(self, measurements: Measurements, name: str) -> jax.Array:
         """The slice of `sensordata` that belongs to MJCF sensor `name`."""

@@ -9,6 +9,8 @@ worlds may carry their own (domain-randomised) `MjModel`.
 
 from __future__ import annotations
 
+import copy
+import functools
 import os
 import threading
 from typing import Sequence
@@ -67,6 +69,7 @@ class CpuBackend(Backend):
         self._rollout = rollout.Rollout(nthread=self.nthread)
         self._datas = [mujoco.MjData(model) for _ in range(self.nthread)]
         self._forward_data = mujoco.MjData(model)
+        self._param_models: list[mujoco.MjModel] = []   # per-world copies that take `params`
         self._lock = threading.Lock()   # pmap may call back from several device threads
 
     # -- host side ------------------------------------------------------------------------
@@ -78,29 +81,45 @@ class CpuBackend(Backend):
                              f"called on a batch of {nbatch} worlds")
         return self.world_models
 
-    def _host_step(self, hi, lo, ctrl):
+    def _models_with(self, nbatch: int, names: tuple[str, ...], values: tuple[np.ndarray, ...]):
+        """Per-world models with this step's parameter overrides written into them."""
+        base = self._models_for(nbatch)
+        if not names:
+            return base
+        while len(self._param_models) < nbatch:
+            i = len(self._param_models)
+            source = base if isinstance(base, mujoco.MjModel) else base[i]
+            self._param_models.append(copy.deepcopy(source))
+        models = self._param_models[:nbatch]
+        for name, value in zip(names, values):
+            value = np.asarray(value, np.float64).reshape(nbatch, *getattr(self.model, name).shape)
+            for model, world_value in zip(models, value):
+                getattr(model, name)[:] = world_value
+        return models
+
+    def _host_step(self, names, hi, lo, ctrl, *values):
         lead = np.shape(hi)[:-1]
         state = _join(hi, lo).reshape(-1, self.nstate)
         ctrl = np.asarray(ctrl, np.float64).reshape(state.shape[0], 1, -1)
         ctrl = np.repeat(ctrl, self.n_substeps, axis=1)
         with self._lock:
             states, sensordata = self._rollout.rollout(
-                self._models_for(state.shape[0]), self._datas, state, ctrl,
+                self._models_with(state.shape[0], names, values), self._datas, state, ctrl,
                 initial_warmstart=np.zeros((state.shape[0], self.model.nv)))
         new_hi, new_lo = _split(states[:, -1])
         return (new_hi.reshape(*lead, self.nstate), new_lo.reshape(*lead, self.nstate),
                 sensordata[:, -1].astype(np.float32).reshape(*lead, self.model.nsensordata))
 
-    def _host_init(self, qpos, qvel, ctrl):
+    def _host_init(self, names, qpos, qvel, ctrl, *values):
         lead = np.shape(qpos)[:-1]
         qpos = np.asarray(qpos, np.float64).reshape(-1, self.model.nq)
         qvel = np.asarray(qvel, np.float64).reshape(-1, self.model.nv)
         ctrl = np.asarray(ctrl, np.float64).reshape(-1, self.model.nu)
-        models = self._models_for(qpos.shape[0])
         states = np.empty((qpos.shape[0], self.nstate))
         sensordata = np.empty((qpos.shape[0], self.model.nsensordata), np.float32)
         data = self._forward_data
         with self._lock:
+            models = self._models_with(qpos.shape[0], names, values)
             self._forward_all(models, data, qpos, qvel, ctrl, states, sensordata)
         hi, lo = _split(states)
         return (hi.reshape(*lead, self.nstate), lo.reshape(*lead, self.nstate),
@@ -131,13 +150,27 @@ class CpuBackend(Backend):
         return SimState(physics=(hi, lo), measurements=measurements,
                         diverged=is_diverged(qpos, qvel))
 
-    def init(self, qpos, qvel, ctrl) -> SimState:
-        out = jax.pure_callback(self._host_init, self._result_shapes(), jnp.asarray(qpos),
-                                jnp.asarray(qvel), jnp.asarray(ctrl), vmap_method="broadcast_all")
+    def _split_params(self, params):
+        params = self.check_params(params)
+        names = tuple(sorted(params))
+        return names, tuple(jnp.asarray(params[n], jnp.float32) for n in names)
+
+    def init(self, qpos, qvel, ctrl, params=None) -> SimState:
+        names, values = self._split_params(params)
+        out = jax.pure_callback(functools.partial(self._host_init, names), self._result_shapes(),
+                                jnp.asarray(qpos), jnp.asarray(qvel), jnp.asarray(ctrl), *values,
+                                vmap_method="broadcast_all")
         return self._wrap(*out)
 
-    def step(self, state: SimState, ctrl) -> SimState:
+    def step(self, state: SimState, ctrl, params=None) -> SimState:
+        names, values = self._split_params(params)
         hi, lo = state.physics
-        out = jax.pure_callback(self._host_step, self._result_shapes(), hi, lo,
-                                jnp.asarray(ctrl, jnp.float32), vmap_method="broadcast_all")
+        out = jax.pure_callback(functools.partial(self._host_step, names), self._result_shapes(),
+                                hi, lo, jnp.asarray(ctrl, jnp.float32), *values,
+                                vmap_method="broadcast_all")
         return self._wrap(*out)
+
+    def add_qvel(self, state: SimState, dqvel) -> SimState:
+        hi, lo = state.physics
+        hi = hi.at[self._qvel:self._qvel + self.model.nv].add(jnp.asarray(dqvel, jnp.float32))
+        return self._wrap(hi, lo, state.measurements.sensordata)

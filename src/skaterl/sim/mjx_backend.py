@@ -25,18 +25,29 @@ class MjxBackend(Backend):
         return SimState(physics=data, measurements=measurements,
                         diverged=is_diverged(data.qpos, data.qvel))
 
-    def init(self, qpos, qvel, ctrl) -> SimState:
+    def _model(self, params) -> mjx.Model:
+        params = self.check_params(params)
+        if not params:
+            return self.mjx_model
+        return self.mjx_model.replace(**{name: jnp.asarray(value, getattr(self.mjx_model, name).dtype)
+                                         for name, value in params.items()})
+
+    def init(self, qpos, qvel, ctrl, params=None) -> SimState:
         data = mjx.make_data(self.mjx_model, impl=self.impl, **self.data_sizes)
         data = data.replace(qpos=jnp.asarray(qpos, data.qpos.dtype),
                             qvel=jnp.asarray(qvel, data.qvel.dtype),
                             ctrl=jnp.asarray(ctrl, data.ctrl.dtype))
-        return self._wrap(mjx.forward(self.mjx_model, data))
+        return self._wrap(mjx.forward(self._model(params), data))
 
-    def step(self, state: SimState, ctrl) -> SimState:
+    def step(self, state: SimState, ctrl, params=None) -> SimState:
+        model = self._model(params)
         data = state.physics.replace(ctrl=jnp.asarray(ctrl, state.physics.ctrl.dtype))
-        data = jax.lax.fori_loop(0, self.n_substeps,
-                                 lambda _, d: mjx.step(self.mjx_model, d), data)
+        data = jax.lax.fori_loop(0, self.n_substeps, lambda _, d: mjx.step(model, d), data)
         return self._wrap(data)
+
+    def add_qvel(self, state: SimState, dqvel) -> SimState:
+        data = state.physics
+        return self._wrap(data.replace(qvel=data.qvel + jnp.asarray(dqvel, data.qvel.dtype)))
 
 
 class WarpBackend(MjxBackend):

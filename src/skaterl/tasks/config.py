@@ -1,0 +1,154 @@
+"""The numbers every legged task shares, with where each comes from, and their validation.
+
+Tags: (walking paper) Thibault et al. 2024; (skate paper) the skateboarding paper; (Barkour) the
+MJX Barkour tutorial the walking paper names as a source; (Playground) MuJoCo Playground's
+humanoid joysticks; (choice) ours, with the reason beside it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import ml_collections
+
+from skaterl.tasks import randomize
+
+WALKING_REWARD_SCALES = {
+    "linvel_tracking": 3.0,          # r1 (walking paper)
+    "yaw_rate_tracking": 3.0,        # r2
+    "base_vertical_speed": -2.0,     # r3
+    "torso_tilt_rate": -0.1,         # r4
+    "torso_tilt": -10.0,             # r5
+    "torque": -0.0002,               # r6
+    "action_rate": -0.01,            # r7
+    "stand_still": -0.5,             # r8
+    "early_termination": -1.0,       # r9
+    "gait_contact_force": 0.02,      # r10
+    "gait_swing_speed": 0.2,         # r11
+    "contact_force_excess": -0.01,   # r12
+    "gait_phase_change": 1.0,        # r13
+    "joint_velocity_rate": -0.001,   # r14
+    "pose_bias": -0.4,               # r15
+    "head_over_base": -2.0,          # r16
+    "base_height": -100.0,           # r17
+}
+
+
+def base_config() -> ml_collections.ConfigDict:
+    return ml_collections.ConfigDict({
+        "ctrl_dt": 0.02,             # s, 50 Hz control (Barkour)
+        "sim_dt": 0.004,             # s, 5 physics steps per control step (Barkour)
+        "episode_length": 1000,      # control steps = 20 s (Barkour)
+        "action_scale": 0.3,         # rad per unit action around the default pose (Barkour)
+        "gait": {"double_support": 0.35, "single_support": 0.75,   # s (walking paper)
+                 "relax": 0.1},      # fraction of a segment used by each clock edge (Singh)
+        "command": {
+            "lin_vel_x": (-0.3, 1.0),        # m/s (walking paper)
+            "lin_vel_y": (-0.3, 0.3),        # m/s
+            "yaw_rate": (-0.5, 0.5),         # rad/s
+            "zero_probability": 0.1,         # share of standing commands (Playground)
+            "resample_every": 500,           # control steps (Barkour)
+        },
+        "obs_scales": {"yaw_rate": 0.25, "command": (2.0, 2.0, 0.25)},   # (walking paper)
+        "noise": {                   # uniform ± level × scale (Playground humanoids)
+            "enabled": True, "level": 1.0,
+            "joint_pos": 0.03, "joint_vel": 1.5, "gravity": 0.05, "gyro": 0.2,
+            "deck_pos": 0.02,        # m   (choice: a board tracker of a few cm)
+            "deck_vel": 0.1,         # m/s, rad/s (choice)
+        },
+        "reward": {
+            "scales": dict(WALKING_REWARD_SCALES),
+            "tracking_sigma": 0.25,          # (m/s)², (rad/s)² (Barkour)
+            "stand_still_command": 0.1,      # m/s below which r8 applies (walking paper)
+            "foot_full_speed": 0.2,          # m/s where the swing-speed clock saturates (Singh)
+            "contact_force_limit": 1500.0,   # N (walking paper r12)
+            "base_height_target": 0.8,       # m (walking paper r17)
+        },
+        "contact_force": 20.0,       # N of sole force that counts as contact (choice: ~3% of weight)
+        "termination": {
+            "min_base_height": 0.7,  # m (walking paper)
+            "max_tilt": 1.0,         # rad of torso tilt that counts as falling (choice: ~57°,
+                                     # past recovery for a 75 kg humanoid; Barkour uses 90°)
+            "joint_limit_margin": 0.05,   # rad past a limit that ends the episode (choice:
+                                          # MuJoCo's soft limits let joints dip in slightly)
+        },
+        "reset": {"joint_noise": 0.02,    # rad uniform on leg joints (Playground uses 0.05)
+                  "random_phase": True},  # start anywhere in the gait cycle (Singh)
+        "shoves": {"enabled": True,
+                   "interval": (5.0, 10.0),   # s between shoves (Playground humanoids)
+                   "speed": (0.1, 0.5)},      # m/s base velocity change, random direction
+        "domain_randomization": {
+            "friction": {"enabled": True,
+                         "ground": (0.5, 1.2),             # μ floor and soles (Playground 0.4–1.0)
+                         "grip_tape": (1.0, 2.0),          # μ deck top (HUSKY ×0.8–2.0 of deck)
+                         "wheel_rolling_scale": (0.8, 1.6)},   # × c_rr (HUSKY)
+            "robot_masses": {"enabled": True, "scale": (0.9, 1.1)},      # per link (Playground)
+            "board_mass": {"enabled": True, "scale": (0.8, 1.2)},        # (choice: deck/wheel sets)
+            "truck_stiffness": {"enabled": True, "scale": (0.5, 1.5)},   # (choice: bushing hardness)
+            "actuator_gains": {"enabled": True, "kp_scale": (0.9, 1.1)},   # per joint (choice)
+        },
+    })
+
+
+def _fail(key: str, value, allowed: str):
+    raise ValueError(f"config {key} = {value!r}: {allowed}")
+
+
+def _check_range(key: str, bounds, lower=-math.inf):
+    if len(bounds) != 2 or not lower <= bounds[0] <= bounds[1]:
+        _fail(key, bounds, f"must be (low, high) with {lower} ≤ low ≤ high")
+
+
+def n_substeps(config) -> int:
+    """ctrl_dt / sim_dt, which must be a positive integer."""
+    for key in ("ctrl_dt", "sim_dt"):
+        if not config[key] > 0:
+            _fail(key, config[key], "must be a positive number of seconds")
+    ratio = config.ctrl_dt / config.sim_dt
+    if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+        _fail("ctrl_dt / sim_dt", ratio, "must be a whole number of physics steps")
+    return int(round(ratio))
+
+
+def validate(config, reward_terms: tuple[str, ...]) -> None:
+    """Raises one ValueError naming the first bad key, its value and what is allowed."""
+    n_substeps(config)
+    if not (isinstance(config.episode_length, int) and config.episode_length > 0):
+        _fail("episode_length", config.episode_length, "must be a positive integer of steps")
+    if not config.action_scale > 0:
+        _fail("action_scale", config.action_scale, "must be > 0 rad")
+    for key in ("double_support", "single_support"):
+        if not config.gait[key] > 0:
+            _fail(f"gait.{key}", config.gait[key], "must be > 0 s")
+    for key in ("lin_vel_x", "lin_vel_y", "yaw_rate"):
+        _check_range(f"command.{key}", config.command[key])
+    if not 0 <= config.command.zero_probability <= 1:
+        _fail("command.zero_probability", config.command.zero_probability, "must be in [0, 1]")
+    if not config.command.resample_every > 0:
+        _fail("command.resample_every", config.command.resample_every, "must be > 0 steps")
+    unknown = sorted(set(config.reward.scales) - set(reward_terms))
+    if unknown:
+        _fail("reward.scales", unknown[0], f"unknown reward term; terms: {', '.join(reward_terms)}")
+    if not config.reward.tracking_sigma > 0:
+        _fail("reward.tracking_sigma", config.reward.tracking_sigma, "must be > 0")
+    if not config.noise.level >= 0:
+        _fail("noise.level", config.noise.level, "must be ≥ 0")
+    _check_range("shoves.interval", config.shoves.interval, lower=0.0)
+    _check_range("shoves.speed", config.shoves.speed, lower=0.0)
+    if config.shoves.enabled and config.shoves.interval[0] < config.ctrl_dt:
+        _fail("shoves.interval", config.shoves.interval, "must be at least one control step")
+    for switch in randomize.SWITCHES:
+        group = config.domain_randomization[switch]
+        for key, value in group.items():
+            if key != "enabled":
+                _check_range(f"domain_randomization.{switch}.{key}", value, lower=0.0)
+
+
+def disable_randomness(config) -> ml_collections.ConfigDict:
+    """A copy with noise, shoves and domain randomisation off (unit tests, evaluation)."""
+    config = ml_collections.ConfigDict(config.to_dict())
+    config.noise.enabled = False
+    config.shoves.enabled = False
+    for switch in randomize.SWITCHES:
+        config.domain_randomization[switch].enabled = False
+    return config

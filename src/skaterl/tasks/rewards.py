@@ -1,0 +1,148 @@
+"""Reward terms: one small pure function each, returning an unweighted value.
+
+Scales live in the task config (`reward.scales`); a positive scale rewards, a negative one
+penalises. Sources: walking paper (Thibault et al. 2024, r1–r17), skateboarding paper
+(Thibault et al. 2024b, five deck terms), clocks after Singh et al. Frames: `world` is the
+inertial frame, `heading` the world frame turned by the robot's yaw.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+
+# -- walking paper ------------------------------------------------------------------------
+def linvel_tracking(command_xy, linvel_xy, sigma):
+    """exp(−‖v_cmd − v‖² / σ), σ in (m/s)²; walking r1 (CoM velocity, heading frame)."""
+    return jnp.exp(-jnp.sum(jnp.square(command_xy - linvel_xy)) / sigma)
+
+
+def yaw_rate_tracking(command_yaw_rate, yaw_rate, sigma):
+    """exp(−(ψ̇_cmd − ψ̇)² / σ), σ in (rad/s)²; walking r2."""
+    return jnp.exp(-jnp.square(command_yaw_rate - yaw_rate) / sigma)
+
+
+def base_vertical_speed(base_linvel_world):
+    """ż² of the base, (m/s)²; walking r3."""
+    return jnp.square(base_linvel_world[2])
+
+
+def torso_tilt_rate(base_angvel_local):
+    """φ̇² + θ̇², (rad/s)²; walking r4."""
+    return jnp.sum(jnp.square(base_angvel_local[:2]))
+
+
+def torso_tilt(roll, pitch):
+    """φ² + θ², rad²; walking r5."""
+    return jnp.square(roll) + jnp.square(pitch)
+
+
+def torque(actuator_force):
+    """√Στ² + Σ|τ|, N·m; walking r6 (grouping as in the Barkour tutorial)."""
+    return jnp.sqrt(jnp.sum(jnp.square(actuator_force))) + jnp.sum(jnp.abs(actuator_force))
+
+
+def action_rate(action, last_action):
+    """Σ(a_t − a_{t−1})²; walking r7."""
+    return jnp.sum(jnp.square(action - last_action))
+
+
+def stand_still(joint_pos, default_pos, command, threshold):
+    """Σ|q − q_default| while ‖command‖ < threshold, rad; walking r8."""
+    return jnp.sum(jnp.abs(joint_pos - default_pos)) * (jnp.linalg.norm(command) < threshold)
+
+
+def early_termination(terminated):
+    """1 on the step a fall ends the episode (not on time-outs); walking r9."""
+    return terminated.astype(jnp.float32)
+
+
+def _clock_score(clock, normalised):
+    """tan(π/4 · clock · n) ∈ [−1, 1] (Singh et al.): +1 when the measurement matches the clock."""
+    return jnp.tan(jnp.pi / 4 * clock * normalised)
+
+
+def gait_contact_force(swing, foot_force, full_force):
+    """Σ_feet tan(π/4 · (−swing) · n_F), n_F = 2·min(F, F_full)/F_full − 1; walking r10.
+
+    Loaded feet score +1 in stance and −1 in swing; unloaded feet the opposite."""
+    normalised = 2.0 * jnp.minimum(foot_force, full_force) / full_force - 1.0
+    return jnp.sum(_clock_score(-swing, normalised))
+
+
+def gait_swing_speed(swing, foot_speed, full_speed):
+    """Σ_feet tan(π/4 · swing · n_v), n_v = 2·min(‖v‖, v_full)/v_full − 1; walking r11.
+
+    Moving feet score +1 in swing and −1 in stance; still feet the opposite."""
+    normalised = 2.0 * jnp.minimum(foot_speed, full_speed) / full_speed - 1.0
+    return jnp.sum(_clock_score(swing, normalised))
+
+
+def contact_force_excess(foot_force, limit):
+    """Σ_feet max(F − limit, 0), N; walking r12 (only forces above 1500 N)."""
+    return jnp.sum(jnp.maximum(foot_force - limit, 0.0))
+
+
+def gait_phase_change(was_in_contact, in_contact, swing):
+    """Number of feet whose contact changed this step into the state the clock asks for;
+    walking r13 ("+1 when the gait phase changes", to promote taking steps)."""
+    wants_contact = swing < 0.0
+    changed = was_in_contact != in_contact
+    return jnp.sum(changed & (in_contact == wants_contact)).astype(jnp.float32)
+
+
+def joint_velocity_rate(qvel, qvel_1, qvel_2):
+    """Σ(q̇ₙ − q̇ₙ₋₁)² + Σ(q̇ₙ − 2q̇ₙ₋₁ + q̇ₙ₋₂)², (rad/s)²; walking r14."""
+    return (jnp.sum(jnp.square(qvel - qvel_1))
+            + jnp.sum(jnp.square(qvel - 2.0 * qvel_1 + qvel_2)))
+
+
+def pose_bias(joint_pos, default_pos):
+    """Σ(q − q_default)², rad²; walking r15."""
+    return jnp.sum(jnp.square(joint_pos - default_pos))
+
+
+def head_over_base(head_xy_world, base_xy_world):
+    """(x_base − x_head)² + (y_base − y_head)², m²; walking r16."""
+    return jnp.sum(jnp.square(base_xy_world - head_xy_world))
+
+
+def base_height(base_z, target):
+    """(z_base − target)², m²; walking r17 (target 0.8 m)."""
+    return jnp.square(base_z - target)
+
+
+# -- skateboarding paper ------------------------------------------------------------------
+def deck_linvel_tracking(command_xy, deck_linvel_xy, sigma):
+    """exp(−‖v_cmd − v_deck‖² / σ), σ in (m/s)², heading frame; skateboarding r1."""
+    return jnp.exp(-jnp.sum(jnp.square(command_xy - deck_linvel_xy)) / sigma)
+
+
+def deck_yaw_rate_tracking(command_yaw_rate, deck_yaw_rate, sigma):
+    """exp(−(ω_cmd − ω_deck)² / σ), σ in (rad/s)²; skateboarding r2."""
+    return jnp.exp(-jnp.square(command_yaw_rate - deck_yaw_rate) / sigma)
+
+
+def right_foot_speed_on_deck(right_foot_linvel_world, on_deck, cap):
+    """min(‖v_right‖², cap) while the foot is on the deck, (m/s)²; skateboarding r3.
+
+    The paper's ‖v_right‖² pays the foot for riding along; the cap (the top commanded speed
+    squared) keeps it from paying for anything faster than the board should go."""
+    return jnp.minimum(jnp.sum(jnp.square(right_foot_linvel_world)), cap) * on_deck
+
+
+def right_foot_slip_on_deck(deck_linvel_xy, right_foot_linvel_xy):
+    """‖v_deck,xy − v_right,xy‖², (m/s)²; skateboarding r4."""
+    return jnp.sum(jnp.square(deck_linvel_xy - right_foot_linvel_xy))
+
+
+def right_foot_rotation_on_deck(deck_angvel_xy, right_foot_angvel_xy):
+    """‖ω_deck,xy − ω_right,xy‖², (rad/s)²; skateboarding r5."""
+    return jnp.sum(jnp.square(deck_angvel_xy - right_foot_angvel_xy))
+
+
+def total(terms: dict[str, jax.Array], scales: dict[str, float], dt: float) -> jax.Array:
+    """clip(Σ scale·term·dt, 0, 1e4) (Barkour tutorial, which the walking paper follows)."""
+    weighted = sum(scales[name] * value for name, value in terms.items())
+    return jnp.clip(weighted * dt, 0.0, 1e4)

@@ -1,0 +1,112 @@
+"""Checkpoints: every array a run needs to continue exactly, as npz, written atomically.
+
+    checkpoints/<iteration:08d>/meta.json         what it is (task, sizes, step, tree paths)
+    checkpoints/<iteration:08d>/process_<i>.npz   that process's arrays, one leaf each
+
+A checkpoint is built in a hidden folder and renamed into place, so a crash never leaves a
+half-written one where `latest` looks. Loading checks the format, the task and the shape and
+dtype of every leaf against the state the run expects, and says which one differs.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import zipfile
+from pathlib import Path
+
+import jax
+import numpy as np
+
+FORMAT = "skaterl-checkpoint"
+VERSION = 1
+
+
+class CheckpointError(ValueError):
+    pass
+
+
+def _leaves(tree):
+    paths_leaves, treedef = jax.tree_util.tree_flatten_with_path(tree)
+    return [jax.tree_util.keystr(p) for p, _ in paths_leaves], [l for _, l in paths_leaves], treedef
+
+
+def save(directory: Path, iteration: int, tree, meta: dict, process_index: int = 0,
+         keep: int = 3) -> Path:
+    """Writes `tree` (host copy) as checkpoint `iteration`; keeps the newest `keep`."""
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    final = directory / f"{iteration:08d}"
+    tmp = directory / f".tmp-{iteration:08d}-{process_index}-{os.getpid()}"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir()
+    paths, leaves, _ = _leaves(jax.device_get(tree))
+    np.savez(tmp / f"process_{process_index}.npz",
+             **{f"leaf_{i:05d}": np.asarray(x) for i, x in enumerate(leaves)})
+    if process_index == 0:
+        (tmp / "meta.json").write_text(json.dumps(
+            {"format": FORMAT, "version": VERSION, "iteration": iteration, **meta,
+             "paths": paths}, indent=1))
+    if final.exists():               # another process of this run made it first: add our files
+        for file in tmp.iterdir():
+            os.replace(file, final / file.name)
+        shutil.rmtree(tmp)
+    else:
+        os.replace(tmp, final)
+    for old in sorted(p for p in directory.iterdir() if p.name.isdigit())[:-keep]:
+        shutil.rmtree(old, ignore_errors=True)
+    return final
+
+
+def latest(directory: Path) -> Path | None:
+    """The newest complete checkpoint in `directory`, or None."""
+    directory = Path(directory)
+    if not directory.is_dir():
+        return None
+    done = [p for p in directory.iterdir() if p.name.isdigit() and (p / "meta.json").is_file()]
+    return max(done, key=lambda p: int(p.name)) if done else None
+
+
+def read_meta(path: Path) -> dict:
+    path = Path(path)
+    try:
+        meta = json.loads((path / "meta.json").read_text())
+    except FileNotFoundError:
+        raise CheckpointError(f"{path} is not a checkpoint: no meta.json") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise CheckpointError(f"{path}/meta.json is corrupt: {e}") from None
+    if meta.get("format") != FORMAT or meta.get("version") != VERSION:
+        raise CheckpointError(f"{path} is not a {FORMAT} v{VERSION} checkpoint "
+                              f"(format {meta.get('format')!r}, version {meta.get('version')!r})")
+    return meta
+
+
+def load(path: Path, template, expect: dict, process_index: int = 0):
+    """The checkpoint's arrays in the structure of `template`, after checking `expect`
+    (e.g. task, observation size) against its meta and every leaf's shape and dtype."""
+    path = Path(path)
+    meta = read_meta(path)
+    for key, value in expect.items():
+        if meta.get(key) != value:
+            raise CheckpointError(f"checkpoint {path} has {key} = {meta.get(key)!r}, this run "
+                                  f"needs {value!r}")
+    paths, leaves, treedef = _leaves(template)
+    if meta["paths"] != paths:
+        missing = sorted(set(paths) ^ set(meta["paths"]))
+        raise CheckpointError(f"checkpoint {path} holds a different state layout "
+                              f"(first differing entry: {missing[0] if missing else 'order'})")
+    file = path / f"process_{process_index}.npz"
+    try:
+        with np.load(file, allow_pickle=False) as data:
+            arrays = [data[f"leaf_{i:05d}"] for i in range(len(leaves))]
+    except FileNotFoundError:
+        raise CheckpointError(f"checkpoint {path} has no arrays for process {process_index}") from None
+    except (zipfile.BadZipFile, KeyError, ValueError, OSError, EOFError) as e:
+        raise CheckpointError(f"checkpoint file {file} is corrupt: {e}") from None
+    for name, want, got in zip(paths, leaves, arrays):
+        want = np.asarray(want) if not hasattr(want, "shape") else want
+        if tuple(got.shape) != tuple(want.shape) or got.dtype != want.dtype:
+            raise CheckpointError(f"checkpoint {path}: {name} is {got.dtype}{list(got.shape)}, "
+                                  f"expected {want.dtype}{list(want.shape)}")
+    return jax.tree_util.tree_unflatten(treedef, arrays), meta

@@ -1,0 +1,160 @@
+"""Training configs: presets (`paper`, `cpu`, `smoke`) and validated `key=value` overrides.
+
+A run's config holds everything: the task's own config under `env`, PPO under `ppo` (Brax's
+names), the run folder, logging and evaluation under `run`, and multi-host settings under
+`distributed`. It is saved as the run's config.json and read back for `--resume`.
+"""
+
+from __future__ import annotations
+
+import ast
+
+import ml_collections
+
+from skaterl import tasks
+from skaterl.sim import BACKENDS
+
+PRESETS = ("paper", "cpu", "smoke")
+
+
+def _ppo(**changes) -> dict:
+    ppo = {   # Brax `ppo.train` names; values from the Barkour tutorial / Playground locomotion
+        "num_timesteps": 200_000_000,   # (skate paper)
+        "num_envs": 8192,               # (skate paper)
+        "unroll_length": 20,
+        "batch_size": 256,
+        "num_minibatches": 32,
+        "num_updates_per_batch": 4,
+        "discounting": 0.97,
+        "gae_lambda": 0.95,
+        "learning_rate": 3e-4,
+        "entropy_cost": 1e-2,
+        "clipping_epsilon": 0.3,        # Brax default
+        "vf_coefficient": 0.5,
+        "max_grad_norm": 1.0,           # Playground locomotion; 0 turns clipping off
+        "reward_scaling": 1.0,
+        "normalize_advantage": True,
+        "policy_hidden_layer_sizes": (128, 128, 128, 128),   # (walking paper) 4 × 128
+        "value_hidden_layer_sizes": (256, 256, 256, 256, 256),   # Brax default (paper silent)
+    }
+    ppo.update(changes)
+    return ppo
+
+
+def _run(**changes) -> dict:
+    run = {"runs_dir": "runs", "name": "",          # "" = <task>-<YYYYmmdd-HHMMSS>
+           "checkpoint_every_s": 300.0, "keep_checkpoints": 3,
+           "eval_every": 10,                        # iterations (and at the end); 0 = never
+           "num_eval_envs": 128, "eval_length": 1000}
+    run.update(changes)
+    return run
+
+
+def make_config(task: str = "skate", preset: str = "cpu") -> ml_collections.ConfigDict:
+    if preset not in PRESETS:
+        raise ValueError(f"unknown preset {preset!r}; choose one of {', '.join(PRESETS)}")
+    env = tasks.default_config(task)
+    if preset == "paper":      # one GPU, the papers' scale
+        backend, ppo, run = "mjx", _ppo(), _run(eval_every=100)
+    elif preset == "cpu":      # a few CPU cores, hours; C MuJoCo physics
+        backend = "cpu"
+        ppo = _ppo(num_timesteps=30_000_000, num_envs=256, num_minibatches=8)
+        run = _run(eval_every=20, num_eval_envs=32, eval_length=500)
+    else:                      # a minute: tests and a first look
+        backend = "cpu"
+        ppo = _ppo(num_timesteps=320, num_envs=8, unroll_length=5, batch_size=8,
+                   num_minibatches=2, num_updates_per_batch=2,
+                   policy_hidden_layer_sizes=(32, 32), value_hidden_layer_sizes=(32, 32))
+        run = _run(checkpoint_every_s=0.0, eval_every=2, num_eval_envs=4, eval_length=20)
+        env.episode_length = 50
+    return ml_collections.ConfigDict({
+        "task": task, "preset": preset, "backend": backend, "seed": 0,
+        "env": env, "ppo": ppo, "run": run,
+        "distributed": {"coordinator": "", "num_processes": 1, "process_id": 0},
+    })
+
+
+def validate(config) -> None:
+    if config.backend not in BACKENDS:
+        raise ValueError(f"backend = {config.backend!r}; choose one of {', '.join(BACKENDS)}")
+    tasks.task_class(config.task)
+    p = config.ppo
+    for key in ("num_timesteps", "num_envs", "unroll_length", "batch_size", "num_minibatches",
+                "num_updates_per_batch"):
+        if not (isinstance(p[key], int) and p[key] > 0):
+            raise ValueError(f"ppo.{key} = {p[key]!r}: must be a positive integer")
+    for key in ("learning_rate", "discounting", "reward_scaling"):
+        if not p[key] > 0:
+            raise ValueError(f"ppo.{key} = {p[key]!r}: must be > 0")
+    if not 0 < p.discounting <= 1 or not 0 <= p.gae_lambda <= 1:
+        raise ValueError("ppo.discounting and ppo.gae_lambda must lie in (0, 1]")
+    d = config.distributed
+    if not 0 <= d.process_id < d.num_processes:
+        raise ValueError(f"distributed.process_id = {d.process_id} must be in "
+                         f"[0, num_processes = {d.num_processes})")
+    if d.num_processes > 1 and not d.coordinator:
+        raise ValueError("distributed.coordinator (host:port) is needed with num_processes > 1")
+
+
+def _parse(text: str):
+    lowered = text.strip().lower()
+    if lowered in ("true", "false"):
+        return lowered == "true"
+    try:
+        return ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+        return text
+
+
+def apply_override(config: ml_collections.ConfigDict, assignment: str) -> None:
+    """`ppo.learning_rate=1e-4`: the key must exist and the value must have its type."""
+    if "=" not in assignment:
+        raise ValueError(f"override {assignment!r} must look like key=value "
+                         "(e.g. ppo.learning_rate=1e-4)")
+    path, text = assignment.split("=", 1)
+    *parents, leaf = path.strip().split(".")
+    node = config
+    for depth, part in enumerate(parents):
+        if not isinstance(node, ml_collections.ConfigDict) or part not in node:
+            where = ".".join(parents[:depth]) or "the config"
+            raise ValueError(f"override {path!r}: no key {part!r} in {where}; keys: "
+                             f"{', '.join(sorted(node.keys()))}")
+        node = node[part]
+    if not isinstance(node, ml_collections.ConfigDict) or leaf not in node:
+        where = ".".join(parents) or "the config"
+        raise ValueError(f"override {path!r}: no key {leaf!r} in {where}; keys: "
+                         f"{', '.join(sorted(node.keys()))}")
+    old, value = node[leaf], _parse(text)
+    if isinstance(old, ml_collections.ConfigDict):
+        raise ValueError(f"override {path!r} names a group; set one of its keys: "
+                         f"{', '.join(sorted(old.keys()))}")
+    if isinstance(old, tuple) and isinstance(value, list):
+        value = tuple(value)
+    if isinstance(old, float) and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    if type(value) is not type(old):
+        raise ValueError(f"override {path}={text!r}: expected a {type(old).__name__} "
+                         f"like {old!r}, got a {type(value).__name__}")
+    node[leaf] = value
+
+
+def from_dict(saved: dict) -> ml_collections.ConfigDict:
+    """A config read back from JSON, with the presets' types (tuples, floats) restored."""
+    config = make_config(saved["task"], saved["preset"])
+
+    def merge(node, values, prefix):
+        for key, value in values.items():
+            if key not in node:
+                raise ValueError(f"saved config has unknown key {prefix}{key}")
+            if isinstance(node[key], ml_collections.ConfigDict):
+                merge(node[key], value, f"{prefix}{key}.")
+            else:
+                old = node[key]
+                if isinstance(old, tuple):
+                    value = tuple(tuple(v) if isinstance(v, list) else v for v in value)
+                elif isinstance(old, float) and isinstance(value, int):
+                    value = float(value)
+                node[key] = value
+
+    merge(config, {k: v for k, v in saved.items() if k not in ("versions", "git_commit")}, "")
+    return config

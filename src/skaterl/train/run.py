@@ -1,0 +1,277 @@
+"""A training run: its folder, the loop, progress, logs, evaluation, checkpoints and resume.
+
+    runs/<task>-<YYYYmmdd-HHMMSS>/
+      config.json        resolved config + package versions + git commit
+      checkpoints/       see `skaterl.train.checkpoint`
+      metrics.jsonl      one line per iteration (and per evaluation)
+      train.log          the progress lines
+      tb/                TensorBoard event files
+
+Ctrl-C (SIGINT) or SIGTERM: the current iteration finishes, a checkpoint is written, and the
+run stops cleanly; `--resume` continues it bit for bit. A non-finite loss or parameter stops
+the run with a message and leaves the last good checkpoint as it was.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import datetime
+import importlib.metadata
+import json
+import logging
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import jax
+import numpy as np
+
+from skaterl import tasks
+from skaterl.train import checkpoint as ckpt
+from skaterl.train import config as train_config
+from skaterl.train import ppo as ppo_lib
+
+PACKAGES = ("skaterl", "mujoco", "mujoco-mjx", "jax", "jaxlib", "brax", "flax", "optax",
+            "ml_collections", "numpy")
+KEY_METRICS = {"skate": ("deck_speed_error", "right_foot_on_deck"), "walk": ("speed_error",)}
+
+
+class TrainingDiverged(RuntimeError):
+    pass
+
+
+def versions() -> dict[str, str]:
+    out = {}
+    for name in PACKAGES:
+        with contextlib.suppress(importlib.metadata.PackageNotFoundError):
+            out[name] = importlib.metadata.version(name)
+    return out
+
+
+def git_commit() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                              cwd=Path(__file__).parent, timeout=5).stdout.strip()
+    except (OSError, subprocess.TimeoutExpired):
+        return ""
+
+
+def new_run_dir(config) -> Path:
+    name = config.run.name or f"{config.task}-{datetime.datetime.now():%Y%m%d-%H%M%S}"
+    path = Path(config.run.runs_dir) / name
+    if path.exists():
+        raise FileExistsError(f"run folder {path} already exists; pick another run.name "
+                              "or --resume it")
+    return path
+
+
+def load_run_config(run_dir: Path):
+    path = Path(run_dir) / "config.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"{run_dir} is not a run folder: no config.json")
+    try:
+        return train_config.from_dict(json.loads(path.read_text()))
+    except (json.JSONDecodeError, KeyError, TypeError) as e:
+        raise ValueError(f"{path} is not a valid run config: {e}") from None
+
+
+class _StopRequest:
+    """SIGINT/SIGTERM set a flag the loop checks between iterations."""
+
+    def __init__(self):
+        self.requested = False
+
+    def __enter__(self):
+        self._old = {s: signal.signal(s, self._handle) for s in (signal.SIGINT, signal.SIGTERM)}
+        return self
+
+    def _handle(self, signum, frame):
+        if self.requested:                     # a second Ctrl-C: stop now
+            raise KeyboardInterrupt
+        self.requested = True
+        logging.getLogger("skaterl.train").info("stop requested: finishing this iteration, "
+                                                "then writing a checkpoint")
+
+    def __exit__(self, *exc):
+        for s, handler in self._old.items():
+            signal.signal(s, handler)
+
+
+def _host(tree):
+    """The first local device's copy of a pmapped (replicated) pytree, on the host."""
+    return jax.tree.map(lambda x: np.asarray(x.addressable_data(0))[0], tree)
+
+
+def _local(tree):
+    """This process's part of a pmapped pytree as numpy, leading axis = local devices
+    (with several processes the arrays span devices this process cannot read)."""
+    return jax.tree.map(lambda x: np.concatenate([np.asarray(s.data) for s in sorted(
+        x.addressable_shards, key=lambda s: s.index[0].start or 0)]), tree)
+
+
+class Logger:
+    def __init__(self, run_dir: Path, enabled: bool):
+        self.enabled = enabled
+        self.log = logging.getLogger("skaterl.train")
+        self.log.setLevel(logging.INFO)
+        self.writer = None
+        if enabled:
+            handler = logging.FileHandler(run_dir / "train.log")
+            handler.setFormatter(logging.Formatter("%(asctime)s %(message)s"))
+            self.log.addHandler(handler)
+            self._handler = handler
+            self.jsonl = open(run_dir / "metrics.jsonl", "a")
+            from tensorboardX import SummaryWriter
+            self.writer = SummaryWriter(str(run_dir / "tb"))
+
+    def write(self, record: dict):
+        if not self.enabled:
+            return
+        self.jsonl.write(json.dumps(record) + "\n")
+        self.jsonl.flush()
+        step = record["env_steps"]
+        for key, value in record.items():
+            if isinstance(value, (int, float)) and key not in ("env_steps",):
+                self.writer.add_scalar(key, value, step)
+
+    def close(self):
+        if self.enabled:
+            self.jsonl.close()
+            self.writer.close()
+            self.log.removeHandler(self._handler)
+            self._handler.close()
+
+
+def _progress_line(it, iterations, steps, total, rate, eta, m, keys):
+    parts = [f"iter {it}/{iterations}", f"steps {steps:,}/{total:,}", f"{rate:,.0f} steps/s",
+             f"ETA {datetime.timedelta(seconds=int(eta))}",
+             f"ep_reward {m['train/episode_reward']:.3f}",
+             f"ep_len {m['train/episode_length']:.0f}"]
+    parts += [f"{k} {m[f'train/{k}']:.3f}" for k in keys if f"train/{k}" in m]
+    return " | ".join(parts)
+
+
+@dataclasses.dataclass(frozen=True)
+class RunResult:
+    run_dir: Path
+    iteration: int
+    finished: bool            # False: stopped early (Ctrl-C, SIGTERM, stop_after)
+
+
+def train(config, run_dir: Path | None = None, resume: bool = False, progress: bool = True,
+          stop_after: int | None = None) -> RunResult:
+    """Trains (or, with `resume`, continues) a run.
+
+    `stop_after` ends this call after that many iterations, as Ctrl-C would (tests)."""
+    train_config.validate(config)
+    d = config.distributed
+    if d.num_processes > 1:
+        jax.distributed.initialize(d.coordinator, d.num_processes, d.process_id)
+    lead = jax.process_index() == 0
+    if run_dir is None and d.num_processes > 1 and not config.run.name:
+        raise ValueError("a multi-process run needs run.name (--name) so that every process "
+                         "writes into the same run folder")
+    if run_dir is None:
+        run_dir = new_run_dir(config) if lead else Path(config.run.runs_dir) / config.run.name
+    run_dir = Path(run_dir)
+    if lead:
+        run_dir.mkdir(parents=True, exist_ok=True)
+    if lead and not resume:
+        (run_dir / "config.json").write_text(json.dumps(
+            {**config.to_dict(), "versions": versions(), "git_commit": git_commit()}, indent=1))
+
+    env = tasks.make(config.task, config.env, backend=config.backend)
+    layout = ppo_lib.Layout.of(config.ppo, jax.device_count(), jax.local_device_count())
+    algo = ppo_lib.PPO(env, config.ppo, layout)
+    key = jax.random.PRNGKey(config.seed)
+    carry = algo.init(key, jax.process_index())
+    meta = {"task": config.task, "observation_size": env.observation_size,
+            "action_size": env.action_size, "num_envs": config.ppo.num_envs,
+            "backend": config.backend, "num_devices": layout.num_devices}
+    iteration = 0
+    if resume:
+        found = ckpt.latest(run_dir / "checkpoints")
+        if found is None:
+            raise ckpt.CheckpointError(f"nothing to resume in {run_dir}: no checkpoint yet")
+        carry, saved = ckpt.load(found, _local(carry), expect=meta,
+                                 process_index=jax.process_index())
+        carry = algo.place(carry)
+        iteration = saved["iteration"]
+
+    logger = Logger(run_dir, lead)
+    eval_env = tasks.make(config.task, config.env, backend=config.backend)
+    evaluate = jax.jit(lambda params, k: ppo_lib.evaluate(
+        eval_env, algo.networks, params, config.run.num_eval_envs, config.run.eval_length, k))
+    eval_key = jax.random.fold_in(key, 1)
+    total = layout.iterations * layout.steps_per_iteration
+    keys = KEY_METRICS.get(config.task, ())
+    bar = None
+    if progress and lead:
+        from tqdm import tqdm
+        bar = tqdm(total=total, initial=iteration * layout.steps_per_iteration, unit="step",
+                   unit_scale=True, dynamic_ncols=True)
+
+    def save(it):
+        ckpt.save(run_dir / "checkpoints", it, _local(carry), meta, jax.process_index(),
+                  keep=config.run.keep_checkpoints)
+
+    def run_eval(it, params):
+        m = {k: float(v) for k, v in jax.device_get(
+            evaluate(params, jax.random.fold_in(eval_key, it))).items()}
+        logger.write({"iteration": it, "env_steps": it * layout.steps_per_iteration, **m})
+        logger.log.info("eval at iter %d: " + " | ".join(f"{k} {v:.3f}" for k, v in m.items()
+                                                          if k.count("/") == 1), it)
+        return m
+
+    start_iteration, last_save, t0 = iteration, time.monotonic(), time.monotonic()
+    timed_from = None
+    try:
+        with _StopRequest() as stop:
+            while iteration < layout.iterations:
+                carry_next, metrics = algo.iteration(carry)
+                m = {k: float(v) for k, v in _host(metrics).items()}
+                if not m.pop("finite"):
+                    raise TrainingDiverged(
+                        f"non-finite loss or parameters at iteration {iteration + 1}; the run "
+                        f"stopped and its last good checkpoint in {run_dir / 'checkpoints'} "
+                        "is kept (try a lower ppo.learning_rate or ppo.max_grad_norm)")
+                carry, iteration = carry_next, iteration + 1
+                now = time.monotonic()
+                if timed_from is None:            # the first iteration includes compiling
+                    timed_from, t_timed, rate = iteration, now, 0.0
+                else:
+                    rate = (iteration - timed_from) * layout.steps_per_iteration / (now - t_timed)
+                eta = (layout.iterations - iteration) * layout.steps_per_iteration / rate if rate else 0
+                steps = iteration * layout.steps_per_iteration
+                logger.write({"iteration": iteration, "env_steps": steps,
+                              "wall_s": now - t0, "steps_per_s": rate, **m})
+                line = _progress_line(iteration, layout.iterations, steps, total, rate, eta, m, keys)
+                logger.log.info(line)
+                if bar is not None:
+                    bar.update(layout.steps_per_iteration)
+                    bar.set_postfix_str(line.split(" | ", 4)[-1], refresh=False)
+                every = config.run.eval_every
+                if lead and every and iteration % every == 0:
+                    run_eval(iteration, _host((carry.train.normalizer, carry.train.params.policy)))
+                finished = iteration == layout.iterations
+                stopping = stop.requested or (stop_after is not None
+                                              and iteration - start_iteration >= stop_after)
+                if (finished or stopping
+                        or now - last_save >= config.run.checkpoint_every_s):
+                    save(iteration)
+                    last_save = now
+                if stopping and not finished:
+                    logger.log.info("stopped at iteration %d; continue with: skaterl train "
+                                    "--resume %s", iteration, run_dir)
+                    break
+            else:
+                every = config.run.eval_every
+                if lead and every and iteration % every:      # the last one, if not just done
+                    run_eval(iteration, _host((carry.train.normalizer, carry.train.params.policy)))
+    finally:
+        if bar is not None:
+            bar.close()
+        logger.close()
+    return RunResult(run_dir, iteration, iteration >= layout.iterations)

@@ -1,0 +1,209 @@
+"""The walk and skate tasks: layout, rollouts, termination, NaN handling, randomisation, config."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from skaterl import tasks
+from skaterl.tasks import config as task_config
+from skaterl.tasks import gait
+
+
+def _quiet(name, **changes):
+    config = task_config.disable_randomness(tasks.default_config(name))
+    config.update(changes)
+    return config
+
+
+@pytest.fixture(scope="module")
+def skate():
+    env = tasks.make("skate", _quiet("skate"))
+    return env, jax.jit(env.reset), jax.jit(env.step)
+
+
+@pytest.fixture(scope="module")
+def walk():
+    env = tasks.make("walk", _quiet("walk"))
+    return env, jax.jit(env.reset), jax.jit(env.step)
+
+
+def _slices(env):
+    out, start = {}, 0
+    for name, size in env.observation_layout():
+        out[name] = slice(start, start + size)
+        start += size
+    return out
+
+
+def test_observation_layouts_have_the_papers_sizes(skate, walk):
+    names = ["yaw_rate", "projected_gravity", "command", "joint_pos", "joint_vel",
+             "last_action", "clock"]
+    assert [n for n, _ in walk[0].observation_layout()] == names
+    assert walk[0].observation_size == 45                            # walking paper, Table 1
+    assert [n for n, _ in skate[0].observation_layout()] == names + ["deck_pos", "deck_linvel",
+                                                                     "deck_angvel"]
+    assert skate[0].observation_size == 54                           # + deck pos 3 + vel 6
+    assert skate[0].action_size == walk[0].action_size == 12
+
+
+def test_observation_carries_scaled_command_gravity_and_clock(skate):
+    env, reset, _ = skate
+    state = reset(jax.random.PRNGKey(3))
+    assert state.obs.shape == (54,)
+    s = _slices(env)
+    command = state.info["command"]
+    np.testing.assert_allclose(state.obs[s["command"]], command * jnp.array([2.0, 2.0, 0.25]),
+                               rtol=1e-6)
+    np.testing.assert_allclose(state.obs[s["clock"]], gait.clock_observation(state.info["phase"]),
+                               atol=1e-6)
+    np.testing.assert_allclose(state.obs[s["projected_gravity"]], [0, 0, -1], atol=0.02)
+    np.testing.assert_allclose(state.obs[s["last_action"]], 0.0)
+    deck = state.obs[s["deck_pos"]]        # deck centre ahead-right of and below the pelvis
+    assert deck[1] < -0.05 and -0.8 < deck[2] < -0.6
+
+
+def test_commands_are_drawn_from_the_papers_ranges(skate, walk):
+    keys = jax.random.split(jax.random.PRNGKey(0), 64)
+    skate_cmd = jax.vmap(skate[1])(keys).info["command"]
+    assert jnp.all((skate_cmd[:, 0] >= 0) & (skate_cmd[:, 0] <= 1))
+    assert jnp.all(skate_cmd[:, 1:] == 0)
+    walk_cmd = jax.vmap(walk[1])(keys).info["command"]
+    assert jnp.all((walk_cmd[:, 0] >= -0.3) & (walk_cmd[:, 0] <= 1.0))
+    assert jnp.all(jnp.abs(walk_cmd[:, 1]) <= 0.3) and jnp.all(jnp.abs(walk_cmd[:, 2]) <= 0.5)
+    assert float(jnp.std(walk_cmd[:, 2])) > 0.1
+
+
+def _run(env, reset, step, seconds, action=None, seed=0, before=None):
+    state = reset(jax.random.PRNGKey(seed))
+    if before is not None:
+        state = before(state)
+    history = []
+    for _ in range(int(round(seconds / env.dt))):
+        state = step(state, jnp.zeros(12) if action is None else action)
+        history.append(jax.device_get((state.reward, state.done, state.metrics)))
+        if float(state.done):
+            break
+    return state, history
+
+
+def test_zero_action_skater_starts_balanced_with_finite_reward_and_metrics(skate):
+    env, reset, step = skate
+    state, history = _run(env, reset, step, seconds=2.0)
+    assert len(history) == 100 and not any(float(d) for _, d, _ in history)
+    rewards = np.array([float(r) for r, _, _ in history])
+    assert np.all(np.isfinite(rewards)) and np.all(rewards >= 0)
+    for name in ("deck_speed", "right_foot_on_deck", "left_foot_contact", "right_foot_slip",
+                 "heading", "command_speed"):
+        values = np.array([m[name] for _, _, m in history])
+        assert np.all(np.isfinite(values)), name
+    assert all(m["right_foot_on_deck"] == 1.0 for _, _, m in history)
+    assert all(m["left_foot_contact"] == 1.0 for _, _, m in history)
+    assert float(state.pipeline_state.measurements.qpos[2]) > 0.77
+
+
+def test_a_shove_sideways_knocks_the_skater_over_and_ends_the_episode(skate):
+    env, reset, step = skate
+    shove = lambda s: s.replace(pipeline_state=env.physics.add_qvel(   # noqa: E731
+        s.pipeline_state, jnp.zeros(env.model.nv).at[1].set(2.5)))
+    state, history = _run(env, reset, step, seconds=3.0, before=shove)
+    assert float(state.done) == 1.0 and len(history) < 150
+    assert history[-1][2]["terminated"] == 1.0
+    assert state.metrics["reward/early_termination"] < 0
+
+
+def test_lifting_the_right_foot_off_the_deck_ends_the_episode_after_max_off_time(skate):
+    env, reset, step = skate
+    right_knee = 9                              # leg_right_4 in PAL order; +1 bends it
+    state, history = _run(env, reset, step, seconds=2.0,
+                          action=jnp.zeros(12).at[right_knee].set(1.0))
+    off_steps = round(env.config.on_deck.max_off_time / env.dt)
+    assert float(state.done) == 1.0
+    assert off_steps < len(history) <= off_steps + 5     # ended by the rule, not a fall
+    assert history[-1][2]["right_foot_on_deck"] == 0.0
+    assert float(state.pipeline_state.measurements.qpos[2]) > 0.75
+
+
+def test_time_limit_truncates_without_the_termination_penalty():
+    env = tasks.make("walk", _quiet("walk", episode_length=5))
+    state, history = _run(env, jax.jit(env.reset), jax.jit(env.step), seconds=1.0)
+    assert len(history) == 5 and float(state.done) == 1.0
+    assert float(state.info["truncation"]) == 1.0
+    assert history[-1][2]["terminated"] == 0.0
+    assert int(state.info["task_steps"]) == 0         # the next episode starts fresh
+
+
+def test_a_diverged_world_ends_with_zero_reward_and_leaves_the_batch_untouched(walk):
+    env, reset, step = walk
+    keys = jax.random.split(jax.random.PRNGKey(1), 3)
+    vreset, vstep = jax.vmap(reset), jax.vmap(step)
+    clean = vreset(keys)
+    physics = clean.pipeline_state
+    hi, lo = physics.physics
+    poisoned = clean.replace(pipeline_state=physics.replace(physics=(hi.at[1, 5].set(jnp.nan), lo)))
+    actions = jnp.zeros((3, 12))
+    a, b = vstep(clean, actions), vstep(poisoned, actions)
+    assert np.asarray(b.done).tolist() == [0.0, 1.0, 0.0]
+    assert float(b.reward[1]) == 0.0 and float(b.metrics["diverged"][1]) == 1.0
+    assert np.all(np.isfinite(b.obs)) and np.all(np.isfinite(b.reward))
+    np.testing.assert_array_equal(a.obs[0], b.obs[0])
+    np.testing.assert_array_equal(a.obs[2], b.obs[2])
+
+
+def test_domain_randomisation_gives_each_world_its_own_model():
+    env = tasks.make("skate")                 # defaults: randomisation on
+    keys = jax.random.split(jax.random.PRNGKey(0), 4)
+    params = jax.vmap(env.reset)(keys).info["params"]
+    assert set(params) == {"geom_friction", "body_mass", "body_inertia", "jnt_stiffness",
+                           "actuator_gainprm", "actuator_biasprm"}
+    floor = env.model.geom("floor").id
+    mu = np.asarray(params["geom_friction"][:, floor, 0])
+    assert len(set(mu.round(6))) == 4 and np.all((mu >= 0.5) & (mu <= 1.2))
+    kp = np.asarray(params["actuator_gainprm"][:, :, 0])
+    np.testing.assert_allclose(np.asarray(params["actuator_biasprm"][:, :, 1]), -kp)
+    assert np.all((kp >= 0.9 * 3000) & (kp <= 1.1 * 3000))
+    quiet = tasks.make("skate", _quiet("skate"))
+    assert quiet.reset(keys[0]).info["params"] == {}
+
+
+def test_shoves_change_the_base_velocity_when_switched_on():
+    config = _quiet("walk")
+    config.shoves.enabled = True
+    config.shoves.interval = (0.02, 0.02)
+    config.shoves.speed = (0.4, 0.4)
+    env = tasks.make("walk", config)
+    state = env.step(env.reset(jax.random.PRNGKey(0)), jnp.zeros(12))
+    speed = float(jnp.linalg.norm(state.pipeline_state.measurements.qvel[:2]))
+    assert speed > 0.25
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"sim_dt": -0.004}, "sim_dt"),
+    ({"ctrl_dt": 0.021}, "whole number"),
+    ({"episode_length": 0}, "episode_length"),
+])
+def test_bad_config_values_are_refused_by_name(change, message):
+    config = tasks.default_config("skate")
+    config.update(change)
+    with pytest.raises(ValueError, match=message):
+        tasks.make("skate", config)
+
+
+def test_unknown_reward_term_and_task_are_refused():
+    config = tasks.default_config("walk")
+    config.reward.scales["deck_linvel_tracking"] = 1.0     # a skate term, not a walk one
+    with pytest.raises(ValueError, match="unknown reward term.*linvel_tracking"):
+        tasks.make("walk", config)
+    with pytest.raises(ValueError, match="unknown task 'fly'.*walk, skate"):
+        tasks.make("fly")
+
+
+@pytest.mark.parametrize("name", ["walk", "skate"])
+def test_one_jitted_batched_step_runs_on_mjx_with_randomisation(name):
+    env = tasks.make(name, backend="mjx")
+    keys = jax.random.split(jax.random.PRNGKey(0), 2)
+    state = jax.jit(jax.vmap(env.reset))(keys)
+    state = jax.jit(jax.vmap(env.step))(state, jnp.zeros((2, 12)))
+    assert state.obs.shape == (2, env.observation_size)
+    assert np.all(np.isfinite(state.obs)) and np.all(np.isfinite(state.reward))
+    assert not np.any(np.asarray(state.done))

@@ -1,0 +1,179 @@
+"""Training: smoke runs end to end, exact resume, checkpoint errors, overrides, devices."""
+
+import json
+import os
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from skaterl import train
+from skaterl.train import checkpoint as ckpt
+
+
+def _smoke(tmp_path, name, **overrides):
+    config = train.make_config("skate", "smoke")
+    config.run.runs_dir = str(tmp_path)
+    config.run.name = name
+    config.run.eval_every = 0
+    for key, value in overrides.items():
+        train.apply_override(config, f"{key}={value!r}")
+    return config
+
+
+def _arrays(run_dir):
+    path = ckpt.latest(Path(run_dir) / "checkpoints")
+    with np.load(path / "process_0.npz") as data:
+        return path, {k: data[k] for k in data.files}
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("runs")
+    config = _smoke(tmp, "full")
+    config.run.eval_every = 2
+    return train.train(config, progress=False)
+
+
+def test_smoke_preset_trains_end_to_end_and_fills_the_run_folder(smoke_run):
+    run = smoke_run.run_dir
+    assert smoke_run.finished and smoke_run.iteration == 4
+    saved = json.loads((run / "config.json").read_text())
+    assert saved["task"] == "skate" and saved["ppo"]["num_envs"] == 8
+    assert {"mujoco", "jax", "brax"} <= set(saved["versions"])
+    lines = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
+    iterations = [r for r in lines if "loss/total_loss" in r]
+    assert [r["iteration"] for r in iterations] == [1, 2, 3, 4]
+    assert all(np.isfinite(r["loss/total_loss"]) for r in iterations)
+    evals = [r for r in lines if "eval/episode_reward" in r]
+    assert [r["iteration"] for r in evals] == [2, 4]
+    assert any((run / "tb").iterdir())
+    assert "steps/s" in (run / "train.log").read_text()
+    path, arrays = _arrays(run)
+    assert path.name == "00000004"
+    assert all(np.all(np.isfinite(a)) for a in arrays.values() if a.dtype.kind == "f")
+
+
+def test_resume_after_two_iterations_matches_an_uninterrupted_run(tmp_path):
+    straight = train.train(_smoke(tmp_path, "straight"), progress=False)
+    stopped = train.train(_smoke(tmp_path, "stopped"), progress=False, stop_after=2)
+    assert not stopped.finished and stopped.iteration == 2
+    resumed = train.train(train.load_run_config(stopped.run_dir), run_dir=stopped.run_dir,
+                          resume=True, progress=False)
+    assert resumed.finished and resumed.iteration == 4
+    (_, a), (_, b) = _arrays(straight.run_dir), _arrays(resumed.run_dir)
+    assert a.keys() == b.keys()
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+
+
+def test_bad_checkpoints_get_one_clear_error(smoke_run, tmp_path):
+    import shutil
+    run = tmp_path / "copy"
+    shutil.copytree(smoke_run.run_dir, run)
+    config = train.load_run_config(run)
+    newest = ckpt.latest(run / "checkpoints")
+    (newest / "process_0.npz").write_bytes(b"not a zip file")
+    with pytest.raises(ckpt.CheckpointError, match="corrupt"):
+        train.train(config, run_dir=run, resume=True, progress=False)
+    meta = json.loads((newest / "meta.json").read_text())
+    meta["task"] = "walk"
+    (newest / "meta.json").write_text(json.dumps(meta))
+    with pytest.raises(ckpt.CheckpointError, match="task = 'walk'.*'skate'"):
+        train.train(config, run_dir=run, resume=True, progress=False)
+    shutil.rmtree(run / "checkpoints")
+    with pytest.raises(ckpt.CheckpointError, match="no checkpoint"):
+        train.train(config, run_dir=run, resume=True, progress=False)
+    with pytest.raises(FileNotFoundError, match="no config.json"):
+        train.load_run_config(tmp_path / "nothing")
+
+
+def test_non_finite_training_stops_with_a_message(tmp_path):
+    config = _smoke(tmp_path, "diverge", **{"ppo.learning_rate": 1e30, "ppo.max_grad_norm": 0.0})
+    with pytest.raises(train.TrainingDiverged, match="non-finite.*last good checkpoint"):
+        train.train(config, progress=False)
+
+
+@pytest.mark.parametrize("assignment, message", [
+    ("ppo.learning_rat=1e-3", "no key 'learning_rat' in ppo"),
+    ("ppo.num_envs=1.5", "expected a int"),
+    ("env.reward.scales.flying=1.0", "no key 'flying'"),
+    ("ppo=3", "names a group"),
+    ("ppo.learning_rate", "key=value"),
+])
+def test_bad_overrides_are_refused_by_name(assignment, message):
+    with pytest.raises(ValueError, match=message):
+        train.apply_override(train.make_config("skate", "smoke"), assignment)
+
+
+def test_overrides_parse_numbers_tuples_and_booleans():
+    config = train.make_config("walk", "cpu")
+    train.apply_override(config, "ppo.learning_rate=1e-4")
+    train.apply_override(config, "ppo.policy_hidden_layer_sizes=(64, 64)")
+    train.apply_override(config, "env.noise.enabled=false")
+    train.apply_override(config, "ppo.max_grad_norm=2")
+    assert config.ppo.learning_rate == 1e-4 and config.ppo.policy_hidden_layer_sizes == (64, 64)
+    assert config.env.noise.enabled is False and config.ppo.max_grad_norm == 2.0
+    with pytest.raises(ValueError, match="unknown preset 'huge'"):
+        train.make_config("skate", "huge")
+
+
+def test_smoke_preset_trains_on_mjx(tmp_path):
+    config = _smoke(tmp_path, "mjx", backend="mjx", **{"ppo.num_timesteps": 80})
+    result = train.train(config, progress=False)
+    assert result.finished
+    _, arrays = _arrays(result.run_dir)
+    assert all(np.all(np.isfinite(a)) for a in arrays.values() if a.dtype.kind == "f")
+
+
+def _cli(args, env=None, **kwargs):
+    return subprocess.Popen([sys.executable, "-m", "skaterl.cli", "train", *args],
+                            env={**os.environ, **(env or {})}, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, **kwargs)
+
+
+def _replicas_agree(npz, meta, devices):
+    """Each device's copy of the parameters (the `train` part of the carry) is the same."""
+    with np.load(npz) as data:
+        for i, path in enumerate(meta["paths"]):
+            if path.startswith(".train"):
+                leaf = data[f"leaf_{i:05d}"]
+                assert leaf.shape[0] == devices
+                for d in range(1, devices):
+                    np.testing.assert_array_equal(leaf[0], leaf[d], err_msg=path)
+
+
+def test_two_simulated_devices_share_one_run(tmp_path):
+    proc = _cli(["--preset", "smoke", "--runs-dir", str(tmp_path), "--name", "pmap",
+                 "--no-progress", "--set", "run.eval_every=0"],
+                env={"XLA_FLAGS": "--xla_force_host_platform_device_count=2"})
+    out, _ = proc.communicate(timeout=600)
+    assert proc.returncode == 0, out
+    path = ckpt.latest(tmp_path / "pmap" / "checkpoints")
+    meta = ckpt.read_meta(path)
+    assert meta["num_devices"] == 2
+    _replicas_agree(path / "process_0.npz", meta, 2)
+
+
+def test_two_local_processes_train_together_through_jax_distributed(tmp_path):
+    with socket.socket() as s:
+        s.bind(("localhost", 0))
+        port = s.getsockname()[1]
+    common = ["--preset", "smoke", "--runs-dir", str(tmp_path), "--name", "hosts",
+              "--no-progress", "--set", "run.eval_every=0", "--coordinator", f"localhost:{port}",
+              "--num-processes", "2"]
+    procs = [_cli(common + ["--process-id", str(i)]) for i in range(2)]
+    outs = [p.communicate(timeout=600)[0] for p in procs]
+    assert [p.returncode for p in procs] == [0, 0], outs
+    path = ckpt.latest(tmp_path / "hosts" / "checkpoints")
+    meta = ckpt.read_meta(path)
+    assert meta["num_devices"] == 2
+    with np.load(path / "process_0.npz") as a, np.load(path / "process_1.npz") as b:
+        for i, p in enumerate(meta["paths"]):
+            if p.startswith(".train"):
+                np.testing.assert_array_equal(a[f"leaf_{i:05d}"], b[f"leaf_{i:05d}"], err_msg=p)
+            if p.startswith(".env_state.obs"):
+                assert not np.array_equal(a[f"leaf_{i:05d}"], b[f"leaf_{i:05d}"])
