@@ -37,3 +37,13 @@ def board_scene():
 @pytest.fixture
 def rng():
     return np.random.default_rng(0)
+
+
+@pytest.fixture(scope="session")
+def smoke_run(tmp_path_factory):
+    """One `smoke`-preset skate run (4 iterations, evaluations at 2 and 4), shared by tests."""
+    from skaterl import train
+    config = train.make_config("skate", "smoke")
+    config.run.runs_dir = str(tmp_path_factory.mktemp("runs"))
+    config.run.name = "smoke"
+    return train.train(config, progress=False)

@@ -30,14 +30,6 @@ def _arrays(run_dir):
         return path, {k: data[k] for k in data.files}
 
 
-@pytest.fixture(scope="module")
-def smoke_run(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("runs")
-    config = _smoke(tmp, "full")
-    config.run.eval_every = 2
-    return train.train(config, progress=False)
-
-
 def test_smoke_preset_trains_end_to_end_and_fills_the_run_folder(smoke_run):
     run = smoke_run.run_dir
     assert smoke_run.finished and smoke_run.iteration == 4
@@ -177,3 +169,37 @@ def test_two_local_processes_train_together_through_jax_distributed(tmp_path):
                 np.testing.assert_array_equal(a[f"leaf_{i:05d}"], b[f"leaf_{i:05d}"], err_msg=p)
             if p.startswith(".env_state.obs"):
                 assert not np.array_equal(a[f"leaf_{i:05d}"], b[f"leaf_{i:05d}"])
+
+
+def test_ctrl_c_writes_a_checkpoint_and_kill_9_loses_only_the_time_since_the_last(tmp_path):
+    import signal
+    import time
+    args = ["--preset", "smoke", "--runs-dir", str(tmp_path), "--no-progress",
+            "--set", "run.eval_every=0", "--set", "ppo.num_timesteps=8000",
+            "--set", "run.checkpoint_every_s=1e9"]           # only on stop or at the end
+    log = tmp_path / "ctrlc" / "train.log"
+
+    def wait_for_iterations(n, proc):
+        deadline = time.monotonic() + 300
+        while time.monotonic() < deadline and proc.poll() is None:
+            if log.is_file() and log.read_text().count("steps/s") >= n:
+                return
+            time.sleep(0.5)
+        raise AssertionError(f"run did not reach {n} iterations: {proc.poll()}")
+
+    proc = _cli(args + ["--name", "ctrlc"])
+    wait_for_iterations(3, proc)
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 130, out
+    assert "skaterl train --resume" in out
+    stopped_at = int(ckpt.latest(tmp_path / "ctrlc" / "checkpoints").name)
+    assert stopped_at >= 3
+
+    proc = _cli(["--resume", str(tmp_path / "ctrlc"), "--no-progress"])
+    wait_for_iterations(stopped_at + 2, proc)
+    proc.kill()                                             # kill -9: no chance to save
+    proc.communicate(timeout=60)
+    assert int(ckpt.latest(tmp_path / "ctrlc" / "checkpoints").name) == stopped_at
+    config = train.load_run_config(tmp_path / "ctrlc")
+    assert config.ppo.num_timesteps == 8000

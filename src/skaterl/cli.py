@@ -40,6 +40,14 @@ def _bench(args) -> int:
     return 0
 
 
+def _bench_train(args) -> int:
+    from skaterl import bench_train
+    result = bench_train.run(args.task, args.preset, args.iterations, args.set, args.out)
+    print(bench_train.format_result(result))
+    print(f"wrote {args.out}")
+    return 0
+
+
 def _export_mjcf(args) -> int:
     from skaterl.models import scene
     out = pathlib.Path(args.out)
@@ -78,6 +86,70 @@ def _train(args) -> int:
     return 0
 
 
+def _conditions(args) -> dict:
+    names = ("friction", "grip", "board_mass", "truck_stiffness", "shove")
+    return {n: getattr(args, n) for n in names if getattr(args, n) is not None}
+
+
+def _eval(args) -> int:
+    from pathlib import Path
+
+    from skaterl import evaluate, metrics, plots, policy
+    pol = policy.load(args.policy, task=args.task)
+    out = Path(args.out) if args.out else (
+        Path(args.policy) / "eval" if args.policy and Path(args.policy, "config.json").is_file()
+        else Path("out/eval"))
+    result = evaluate.evaluate(pol, tuple(args.speeds), args.episodes, args.seconds,
+                               _conditions(args), args.backend, args.seed, out)
+    print(metrics.format_table(result["task"], result["rows"]))
+    if args.policy and Path(args.policy, "metrics.jsonl").is_file():
+        plots.training_curves(Path(args.policy, "metrics.jsonl"), out / "training_curves.png")
+    print(f"wrote {out / 'metrics.json'} and plots in {out}")
+    return 0
+
+
+def _play(args) -> int:
+    from skaterl import play
+    result = play.play(args.policy, args.out, args.speed, args.seconds, args.width, args.height,
+                       args.camera)
+    print(f"wrote {result['video']} ({result['seconds']:.1f} s"
+          f"{', fell' if result['fell'] else ''}) and {result['strip']}")
+    return 0
+
+
+def _view(args) -> int:
+    from skaterl import play
+    play.view(args.policy, args.speed)
+    return 0
+
+
+def _export(args) -> int:
+    from pathlib import Path
+
+    from skaterl import export, policy
+    pol = policy.load(args.run)
+    out = Path(args.out) if args.out else Path(args.run) / "policy.onnx"
+    export.export(pol, out)
+    print(f"wrote {out}, {out.with_suffix('.json')} and {out.parent / 'policy.npz'}")
+    return 0
+
+
+def _deploy_sim(args) -> int:
+    import json
+    from pathlib import Path
+
+    from skaterl import deploy, metrics
+    result = deploy.deploy_sim(args.policy, tuple(args.speeds), args.seconds, args.sim_dt)
+    print(f"plain MuJoCo, physics {1 / args.sim_dt:.0f} Hz, control "
+          f"{1 / result['ctrl_dt']:.0f} Hz, one {args.seconds:.0f} s episode per speed")
+    print(metrics.format_table(result["task"], result["rows"]))
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(json.dumps(result, indent=1))
+        print(f"wrote {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from skaterl.models import scene
     from skaterl.sim import BACKENDS
@@ -112,7 +184,7 @@ def build_parser() -> argparse.ArgumentParser:
     from skaterl.tasks import TASKS
     from skaterl.train import PRESETS
     p = sub.add_parser("train", help="train a policy with PPO (presets: paper, cpu, smoke)")
-    p.add_argument("--task", default="skate", choices=tuple(TASKS))
+    p.add_argument("--task", default="skate", choices=TASKS)
     p.add_argument("--preset", default="cpu", choices=PRESETS)
     p.add_argument("--backend", choices=BACKENDS, default=None, help="default: the preset's")
     p.add_argument("--seed", type=int, default=None)
@@ -127,6 +199,61 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--process-id", type=int, default=None)
     p.add_argument("--no-progress", action="store_true", help="no progress bar (log only)")
     p.set_defaults(run=_train)
+
+    speeds = [0.2, 0.4, 0.6, 0.8, 1.0]
+    p = sub.add_parser("eval", help="metrics over a grid of commanded speeds, plots")
+    p.add_argument("policy", nargs="?", default=None, metavar="RUN_OR_POLICY",
+                   help="run folder or policy folder (default: the shipped policy)")
+    p.add_argument("--task", default="skate", choices=TASKS, help="for the shipped policy")
+    p.add_argument("--speeds", type=float, nargs="+", default=speeds)
+    p.add_argument("--episodes", type=int, default=64, help="per speed")
+    p.add_argument("--seconds", type=float, default=20.0)
+    p.add_argument("--backend", choices=BACKENDS, default="cpu")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--friction", type=float, default=None, help="ground μ")
+    p.add_argument("--grip", type=float, default=None, help="grip-tape μ")
+    p.add_argument("--board-mass", type=float, default=None, help="× board mass")
+    p.add_argument("--truck-stiffness", type=float, default=None, help="× truck stiffness")
+    p.add_argument("--shove", type=float, default=None, help="m/s shoves every 5–10 s")
+    p.add_argument("--out", default=None, help="default: RUN/eval or out/eval")
+    p.set_defaults(run=_eval)
+
+    p = sub.add_parser("play", help="render an mp4 and an 8-frame strip of a policy")
+    p.add_argument("policy", nargs="?", default=None, metavar="RUN_OR_POLICY",
+                   help="run folder, policy folder or policy.onnx (default: shipped policy)")
+    p.add_argument("--speed", type=float, default=0.4)
+    p.add_argument("--seconds", type=float, default=10.0)
+    p.add_argument("--camera", default="track")
+    p.add_argument("--width", type=int, default=640)
+    p.add_argument("--height", type=int, default=480)
+    p.add_argument("--out", default="out/play")
+    p.set_defaults(run=_play)
+
+    p = sub.add_parser("view", help="watch a policy in mujoco.viewer (needs a display)")
+    p.add_argument("policy", nargs="?", default=None, metavar="RUN_OR_POLICY")
+    p.add_argument("--speed", type=float, default=0.4)
+    p.set_defaults(run=_view)
+
+    p = sub.add_parser("export", help="write policy.onnx (+ .json sidecar, policy.npz)")
+    p.add_argument("run", metavar="RUN", help="run folder (or policy folder)")
+    p.add_argument("--out", default=None, help="default: RUN/policy.onnx")
+    p.set_defaults(run=_export)
+
+    p = sub.add_parser("deploy-sim", help="run a policy.onnx in plain MuJoCo (no JAX)")
+    p.add_argument("policy", metavar="POLICY", help="policy.onnx (or a policy folder)")
+    p.add_argument("--speeds", type=float, nargs="+", default=speeds)
+    p.add_argument("--seconds", type=float, default=20.0)
+    p.add_argument("--sim-dt", type=float, default=0.001, help="physics step (s)")
+    p.add_argument("--out", default=None, help="metrics JSON")
+    p.set_defaults(run=_deploy_sim)
+
+    p = sub.add_parser("bench-train", help="PPO env steps/s vs physics alone, with a profile")
+    p.add_argument("--task", default="skate", choices=TASKS)
+    p.add_argument("--preset", default="cpu", choices=PRESETS)
+    p.add_argument("--iterations", type=int, default=3, help="PPO iterations timed")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--out", default="bench/train_throughput.json")
+    p.set_defaults(run=_bench_train)
 
     p = sub.add_parser("export-mjcf", help="write every scene as an MJCF file")
     p.add_argument("--out", default="out/mjcf")

@@ -2,10 +2,19 @@
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
+import io
+import sys
 
-import jax
-import mujoco
+# `mujoco.mjx` prints "Failed to import warp" on every install without MuJoCo Warp; import it
+# once here with that line swallowed (the `warp` backend explains itself when asked for).
+if importlib.util.find_spec("warp") is None and "mujoco.mjx" not in sys.modules:
+    with contextlib.redirect_stdout(io.StringIO()):
+        import mujoco.mjx  # noqa: F401
+
+import jax  # noqa: E402
+import mujoco  # noqa: E402
 
 from skaterl.sim.base import Backend, Measurements, SimState
 

@@ -25,35 +25,10 @@ from skaterl.models import scene as scenes
 from skaterl.specs import reemc
 from skaterl.tasks import config as task_config
 from skaterl.tasks import gait, randomize
+from skaterl.tasks.frames import fallen, projected_gravity, roll_pitch_yaw, to_heading
 from skaterl.tasks import rewards as R
 
 GRAVITY = 9.81
-
-
-# -- frames -------------------------------------------------------------------------------
-def quat_to_matrix(q):
-    """Rotation matrix of a unit quaternion (w, x, y, z)."""
-    w, x, y, z = q
-    return jnp.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
-
-
-def roll_pitch_yaw(q):
-    """Z-Y-X Euler angles (rad) of a quaternion (w, x, y, z)."""
-    w, x, y, z = q
-    roll = jnp.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = jnp.arcsin(jnp.clip(2 * (w * y - z * x), -1.0, 1.0))
-    yaw = jnp.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return roll, pitch, yaw
-
-
-def to_heading(vec_world, yaw):
-    """A world vector seen in the heading frame (world turned by `yaw` about z)."""
-    c, s = jnp.cos(yaw), jnp.sin(yaw)
-    return jnp.stack([c * vec_world[0] + s * vec_world[1], -s * vec_world[0] + c * vec_world[1],
-                      vec_world[2]])
 
 
 @dataclasses.dataclass(frozen=True)
@@ -222,7 +197,7 @@ class LeggedTask(Env):
         s = lambda name: self._sensor(m.sensordata, name)   # noqa: E731
         quat = s("imu_framequat")
         roll, pitch, yaw = roll_pitch_yaw(quat)
-        gravity_local = quat_to_matrix(quat).T @ jnp.array([0.0, 0.0, -1.0])
+        gravity_local = projected_gravity(quat)
         feet = gait.FEET
         return Readings(
             joint_pos=m.qpos[self._qpos_idx], joint_vel=m.qvel[self._qvel_idx],
@@ -292,17 +267,14 @@ class LeggedTask(Env):
         return jnp.linalg.norm(readings.sole_linvel, axis=-1)
 
     def _fell(self, readings: Readings) -> jax.Array:
-        t = self.config.termination
-        tilt = jnp.arccos(jnp.clip(-readings.gravity_local[2], -1.0, 1.0))
-        margin = t.joint_limit_margin
-        out_of_limits = jnp.any((readings.joint_pos < self.joint_low - margin)
-                                | (readings.joint_pos > self.joint_high + margin))
-        return (readings.base_pos[2] < t.min_base_height) | (tilt > t.max_tilt) | out_of_limits
+        return fallen(readings.base_pos[2], readings.gravity_local, readings.joint_pos,
+                      self.joint_low, self.joint_high, self.config.termination)
 
     def metric_names(self) -> tuple[str, ...]:
         return (tuple(f"reward/{k}" for k in self._scales)
                 + ("command_speed", "speed", "speed_error", "left_foot_contact",
-                   "right_foot_contact", "terminated", "diverged")
+                   "right_foot_contact", "left_swing", "terminated", "diverged", "torque_rms",
+                   "mech_power", "base_x", "base_y")
                 + tuple(self._task_metric_names()))
 
     def _task_metric_names(self) -> tuple[str, ...]:
@@ -357,8 +329,11 @@ class LeggedTask(Env):
                        speed_error=jnp.abs(speed - info["command"][0]),
                        left_foot_contact=in_contact[0].astype(jnp.float32),
                        right_foot_contact=in_contact[1].astype(jnp.float32),
-                       terminated=terminated.astype(jnp.float32),
+                       left_swing=swing[0], terminated=terminated.astype(jnp.float32),
                        diverged=diverged.astype(jnp.float32),
+                       torque_rms=jnp.sqrt(jnp.mean(jnp.square(readings.actuator_force))),
+                       mech_power=jnp.sum(jnp.abs(readings.actuator_force * readings.joint_vel)),
+                       base_x=readings.base_pos[0], base_y=readings.base_pos[1],
                        **self._task_metrics(m, readings, info))
         metrics = {k: jnp.nan_to_num(jnp.asarray(v, jnp.float32)) for k, v in metrics.items()}
 

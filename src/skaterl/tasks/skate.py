@@ -18,7 +18,8 @@ from skaterl.specs import skateboard as board
 from skaterl.tasks import config as task_config
 from skaterl.tasks import gait
 from skaterl.tasks import rewards as R
-from skaterl.tasks.base import LeggedTask, quat_to_matrix, roll_pitch_yaw, to_heading
+from skaterl.tasks.base import LeggedTask
+from skaterl.tasks.frames import roll_pitch_yaw, sole_flat_on_deck, sole_on_deck, to_heading
 
 SKATE_REWARD_SCALES = {
     # The paper gives no weights or σ for its five terms.
@@ -52,6 +53,7 @@ def default_config() -> ml_collections.ConfigDict:
         "max_height": 0.03,      # m of sole above the grip tape that still counts as on deck
         "max_off_time": 0.3,     # s off the deck that ends the episode (choice: shorter than a
                                  # push, longer than one bounce of the foot)
+        "flat_tolerance": 0.1,   # rad between sole and deck normals that still counts as flat
     }
     return config
 
@@ -70,8 +72,6 @@ class Skate(LeggedTask):
 
     def __init__(self, config=None, backend="cpu", **backend_options):
         super().__init__(config, backend, **backend_options)
-        b = board.DEFAULT
-        self._deck_half = jnp.array([b.deck_length / 2, b.deck_width / 2, b.deck_thickness / 2])
         self._max_off_steps = int(round(self.config.on_deck.max_off_time / self.dt))
 
     def _schedule(self) -> gait.GaitSchedule:
@@ -91,13 +91,9 @@ class Skate(LeggedTask):
                 s(f"{site}_frameangvel"))
 
     def right_foot_on_deck(self, m, readings):
-        """Right sole over the deck outline, near its top, and loaded."""
         pos, quat, _, _ = self._deck(m)
-        c = self.config.on_deck
-        local = quat_to_matrix(quat).T @ (readings.sole_pos[1] - pos)
-        inside = jnp.all(jnp.abs(local[:2]) < self._deck_half[:2] + c.margin_xy)
-        near_top = local[2] < self._deck_half[2] + c.max_height
-        return inside & near_top & (readings.foot_force[1] > self.config.contact_force)
+        return sole_on_deck(readings.sole_pos[1], readings.foot_force[1], pos, quat,
+                            self.config.on_deck, self.config.contact_force)
 
     def _task_info(self):
         return {"off_deck_steps": jnp.zeros((), jnp.int32), "on_deck": jnp.ones((), bool)}
@@ -140,14 +136,18 @@ class Skate(LeggedTask):
         }
 
     def _task_metric_names(self):
-        return ("deck_speed", "deck_speed_error", "right_foot_on_deck", "right_foot_slip",
-                "heading", "deck_yaw_rate")
+        return ("deck_speed", "deck_speed_error", "right_foot_on_deck", "right_foot_flat",
+                "right_foot_slip", "heading", "deck_yaw_rate", "deck_x", "deck_y")
 
     def _task_metrics(self, m, readings, info):
-        _, quat, linvel, angvel = self._deck(m)
+        pos, quat, linvel, angvel = self._deck(m)
         _, _, deck_yaw = roll_pitch_yaw(quat)
         speed = to_heading(linvel, deck_yaw)[0]
+        sole_quat = self._sensor(m.sensordata, "right_sole_framequat")
+        flat = sole_flat_on_deck(sole_quat, quat, self.config.on_deck.flat_tolerance)
         return {"deck_speed": speed, "deck_speed_error": jnp.abs(speed - info["command"][0]),
                 "right_foot_on_deck": info["on_deck"].astype(jnp.float32),
+                "right_foot_flat": (flat & info["on_deck"]).astype(jnp.float32),
+                "deck_x": pos[0], "deck_y": pos[1],
                 "right_foot_slip": jnp.linalg.norm(linvel[:2] - readings.sole_linvel[1, :2]),
                 "heading": deck_yaw, "deck_yaw_rate": angvel[2]}

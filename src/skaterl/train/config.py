@@ -58,7 +58,11 @@ def make_config(task: str = "skate", preset: str = "cpu") -> ml_collections.Conf
         backend, ppo, run = "mjx", _ppo(), _run(eval_every=100)
     elif preset == "cpu":      # a few CPU cores, hours; C MuJoCo physics
         backend = "cpu"
-        ppo = _ppo(num_timesteps=30_000_000, num_envs=256, num_minibatches=8)
+        # 256 worlds: where `mujoco.rollout` on 2 cores reaches its ceiling. Value net 3 × 256 and
+        # 2 epochs (Brax's default) keep SGD below a fifth of an iteration on a CPU
+        # (`skaterl bench-train`); the policy keeps the paper's 4 × 128.
+        ppo = _ppo(num_timesteps=30_000_000, num_envs=256, num_minibatches=8,
+                   num_updates_per_batch=2, value_hidden_layer_sizes=(256, 256, 256))
         run = _run(eval_every=20, num_eval_envs=32, eval_length=500)
     else:                      # a minute: tests and a first look
         backend = "cpu"

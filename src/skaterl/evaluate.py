@@ -1,0 +1,133 @@
+"""`skaterl eval`: a policy over a grid of commanded speeds, many episodes each, in one batch.
+
+Worlds run the task's jitted step on a physics backend with the policy's deterministic action;
+each world keeps its speed for the whole episode (no resampling) and counts until its first
+termination. Randomisation, noise and shoves are off unless a condition turns one on:
+`friction` (ground μ), `grip` (grip-tape μ), `board_mass` and `truck_stiffness` (scales), and
+`shove` (m/s, every 5–10 s). Writes eval/metrics.json and the plots.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import ml_collections
+import numpy as np
+
+from skaterl import metrics, tasks
+from skaterl.policy import Policy
+from skaterl.tasks import config as task_config
+
+CONDITIONS = ("friction", "grip", "board_mass", "truck_stiffness", "shove")
+
+
+def eval_config(policy: Policy, seconds: float, conditions: dict) -> ml_collections.ConfigDict:
+    unknown = sorted(set(conditions) - set(CONDITIONS))
+    if unknown:
+        raise ValueError(f"unknown eval condition {unknown[0]!r}; choose from "
+                         f"{', '.join(CONDITIONS)}")
+    config = task_config.disable_randomness(ml_collections.ConfigDict(policy.meta["env_config"]))
+    config.episode_length = int(round(seconds / config.ctrl_dt))
+    config.command.resample_every = config.episode_length + 1
+    config.reset.random_phase = False
+    dr = config.domain_randomization
+    if "friction" in conditions or "grip" in conditions:
+        dr.friction.enabled = True
+        ground = conditions.get("friction", 1.0)       # the scene's nominal floor μ
+        grip = conditions.get("grip", 1.5)             # and grip-tape μ
+        dr.friction.ground, dr.friction.grip_tape = (ground, ground), (grip, grip)
+        dr.friction.wheel_rolling_scale = (1.0, 1.0)
+    for name in ("board_mass", "truck_stiffness"):
+        if name in conditions:
+            dr[name].enabled = True
+            dr[name].scale = (conditions[name], conditions[name])
+    if "shove" in conditions:
+        config.shoves.enabled = True
+        config.shoves.speed = (conditions["shove"], conditions["shove"])
+    return config
+
+
+def run_batch(policy: Policy, speeds, episodes: int, seconds: float, conditions=None,
+              backend: str = "cpu", seed: int = 0):
+    """Per-step records (worlds, steps) for `episodes` worlds per speed, plus world 0 of each
+    speed's actuator torques (steps, 12) for the plots."""
+    config = eval_config(policy, seconds, conditions or {})
+    env = tasks.make(policy.meta["task"], config, backend=backend)
+    if env.observation_size != policy.observation_size:
+        raise ValueError(f"policy expects {policy.observation_size} observations, task "
+                         f"{env.name} gives {env.observation_size}")
+    speeds = np.asarray(speeds, np.float32)
+    n = len(speeds) * episodes
+    command = jnp.zeros((n, 3)).at[:, 0].set(jnp.repeat(jnp.asarray(speeds), episodes))
+    act = jax.vmap(lambda obs: policy.act(obs, jnp))
+    torque_idx = np.array([env.model.sensor(f"{j.removesuffix('_joint')}_force").adr[0]
+                           for j in policy.meta["joint_names"]])
+    first = np.arange(len(speeds)) * episodes
+
+    def observe_with(state, cmd):
+        info = {**state.info, "command": cmd}
+        return state.replace(info=info)
+
+    @jax.jit
+    def rollout(key):
+        state = jax.vmap(env.reset)(jax.random.split(key, n))
+        state = jax.vmap(observe_with)(state, command)
+        state = state.replace(obs=state.obs.at[:, _command_slice(env)].set(
+            command * jnp.asarray(config.obs_scales.command)))
+
+        def step(state, _):
+            state = jax.vmap(env.step)(state, act(state.obs))
+            sensors = state.pipeline_state.measurements.sensordata[first][:, torque_idx]
+            return state, (state.metrics, state.done, sensors)
+
+        _, (records, done, torques) = jax.lax.scan(step, state, None,
+                                                   length=config.episode_length)
+        return records, done, torques
+
+    records, done, torques = jax.device_get(rollout(jax.random.PRNGKey(seed)))
+    records = {k: np.asarray(v).T for k, v in records.items()}        # (worlds, steps)
+    return env, speeds, records, np.asarray(done).T, np.asarray(torques).transpose(1, 0, 2)
+
+
+def _command_slice(env) -> slice:
+    start = 0
+    for name, size in env.observation_layout():
+        if name == "command":
+            return slice(start, start + size)
+        start += size
+    raise KeyError("command")
+
+
+def evaluate(policy: Policy, speeds=(0.2, 0.4, 0.6, 0.8, 1.0), episodes: int = 64,
+             seconds: float = 20.0, conditions=None, backend="cpu", seed=0, out=None) -> dict:
+    env, speeds, records, done, torques = run_batch(policy, speeds, episodes, seconds,
+                                                    conditions, backend, seed)
+    del done                                # time-outs end every episode; count falls only
+    alive, terminated = metrics.alive_mask(records["terminated"])
+    task, dt = env.name, env.dt
+    rows = {}
+    for i, speed in enumerate(speeds):
+        sl = slice(i * episodes, (i + 1) * episodes)
+        rows[f"{speed:.2f}"] = metrics.episode_metrics(
+            task, {k: v[sl] for k, v in records.items()}, alive[sl], terminated[sl], dt,
+            policy.meta["gait_period"])
+    result = {"task": task, "episodes_per_speed": episodes, "seconds": seconds,
+              "conditions": dict(conditions or {}), "backend": backend,
+              "policy": policy.meta.get("source", ""), "rows": rows}
+    if out is not None:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "metrics.json").write_text(json.dumps(result, indent=1))
+        traces = {k: v[np.arange(len(speeds)) * episodes] for k, v in records.items()}
+        from skaterl import plots
+        plots.speed_tracking(task, speeds, traces, alive[np.arange(len(speeds)) * episodes], dt,
+                             out / "speed_vs_command.png")
+        middle = len(speeds) // 2
+        plots.gait_diagram(task, {k: v[middle] for k, v in traces.items()}, dt,
+                           float(speeds[middle]), out / "gait_diagram.png")
+        plots.joint_torques(torques[middle], policy.meta["joint_names"], dt,
+                            float(speeds[middle]), out / "joint_torques.png")
+    return result

@@ -1,0 +1,89 @@
+"""Episode metrics from per-step records, the same for batched evaluation and deploy-sim.
+
+`records` maps a metric name (the tasks' per-step metrics: deck_speed, command_speed,
+right_foot_on_deck, left_foot_contact, …) to an array (worlds, steps); `alive` (worlds, steps)
+is 1 up to and including each world's last step before termination. numpy only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _masked_mean(x, mask):
+    return float(np.sum(x * mask) / max(np.sum(mask), 1))
+
+
+def episode_metrics(task: str, records: dict, alive: np.ndarray, terminated: np.ndarray,
+                    dt: float, gait_period: float) -> dict[str, float]:
+    """One row of the eval table: means over the worlds in `records`."""
+    after_push = alive.copy()
+    after_push[:, :int(round(gait_period / dt))] = 0      # skip the first cycle (first push)
+    lengths = alive.sum(axis=1).astype(int)
+    last = np.maximum(lengths - 1, 0)[:, None]
+
+    def travelled(x, y):
+        end = lambda r: np.take_along_axis(r, last, axis=1)[:, 0]   # noqa: E731
+        return float(np.mean(np.hypot(end(x) - x[:, 0], end(y) - y[:, 0])))
+
+    out = {
+        "episodes": int(alive.shape[0]),
+        "survival_rate": float(np.mean(~terminated)),
+        "mean_episode_s": float(np.mean(lengths) * dt),
+        "torque_rms_Nm": _masked_mean(records["torque_rms"], alive),
+        "mech_power_W": _masked_mean(records["mech_power"], alive),
+    }
+    if task != "skate":
+        speed, command = records["speed"], records["command_speed"]
+        out.update({"speed_error_mps": _masked_mean(np.abs(speed - command), after_push),
+                    "mean_speed_mps": _masked_mean(speed, after_push),
+                    "distance_m": travelled(records["base_x"], records["base_y"])})
+        return out
+    speed, command = records["deck_speed"], records["command_speed"]
+    on_deck = records["right_foot_on_deck"]
+    contact = records["left_foot_contact"] > 0.5
+    touchdowns = (contact[:, 1:] & ~contact[:, :-1]) * alive[:, 1:]
+    cycles = np.maximum(lengths * dt / gait_period, 1e-9)
+    heading = np.unwrap(records["heading"], axis=1)
+    heading_end = np.take_along_axis(heading, last, axis=1)[:, 0]
+    out.update({
+        "speed_error_mps": _masked_mean(np.abs(speed - command), after_push),
+        "mean_deck_speed_mps": _masked_mean(speed, after_push),
+        "right_foot_on_deck": _masked_mean(on_deck, alive),
+        "right_foot_flat": _masked_mean(records["right_foot_flat"], alive),
+        "slip_distance_m": float(np.mean(np.sum(records["right_foot_slip"] * on_deck * alive,
+                                                axis=1) * dt)),
+        "pushes_per_cycle": float(np.mean(touchdowns.sum(axis=1) / cycles)),
+        "heading_drift_deg": float(np.degrees(np.mean(np.abs(heading_end - heading[:, 0])))),
+        "distance_m": travelled(records["deck_x"], records["deck_y"]),
+    })
+    return out
+
+
+def alive_mask(done: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(alive, terminated) from per-step `done` flags (worlds, steps): alive up to and
+    including the first done."""
+    first = np.cumsum(done > 0.5, axis=1)
+    alive = ((first == 0) | ((first == 1) & (done > 0.5))).astype(np.float64)
+    return alive, np.any(done > 0.5, axis=1)
+
+
+TABLE_COLUMNS = {
+    "skate": ("survival_rate", "speed_error_mps", "mean_deck_speed_mps", "right_foot_on_deck",
+              "right_foot_flat", "slip_distance_m", "pushes_per_cycle", "heading_drift_deg",
+              "distance_m", "torque_rms_Nm", "mech_power_W"),
+    "walk": ("survival_rate", "speed_error_mps", "mean_speed_mps", "distance_m",
+             "torque_rms_Nm", "mech_power_W"),
+}
+
+
+def format_table(task: str, rows: dict[str, dict]) -> str:
+    """`rows` maps the command speed (as text) to `episode_metrics`."""
+    columns = TABLE_COLUMNS[task]
+    short = {c: c.replace("_mps", "").replace("_deg", "°").replace("right_foot_", "rf_")
+             for c in columns}
+    header = f"{'cmd m/s':>8} " + " ".join(f"{short[c]:>13}" for c in columns)
+    lines = [header]
+    for speed, row in rows.items():
+        lines.append(f"{speed:>8} " + " ".join(f"{row[c]:>13.3f}" for c in columns))
+    return "\n".join(lines)

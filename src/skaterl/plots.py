@@ -1,0 +1,103 @@
+"""PNG plots (matplotlib, headless): speed tracking, gait/contact diagram, joint torques,
+training curves."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _save(fig, path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    _pyplot().close(fig)
+    return path
+
+
+def speed_tracking(task, speeds, traces, alive, dt, path) -> Path:
+    """Deck (skate) or CoM (walk) forward speed against the command, one episode per speed."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(9, 4))
+    key = "deck_speed" if task == "skate" else "speed"
+    t = np.arange(alive.shape[1]) * dt
+    for i, speed in enumerate(speeds):
+        live = alive[i] > 0
+        line, = ax.plot(t[live], traces[key][i][live], lw=1.2, label=f"{speed:.1f} m/s")
+        ax.axhline(speed, color=line.get_color(), ls="--", lw=0.8)
+    ax.set(xlabel="time (s)", ylabel=f"{'deck' if task == 'skate' else 'CoM'} speed (m/s)",
+           title="forward speed (solid) vs command (dashed)")
+    ax.legend(ncol=len(speeds), fontsize=8, loc="upper left")
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def gait_diagram(task, trace, dt, speed, path, seconds=7.0) -> Path:
+    """Which foot touches what, against the commanded phase (shaded: left-foot swing)."""
+    plt = _pyplot()
+    n = min(len(trace["left_foot_contact"]), int(round(seconds / dt)))
+    t = np.arange(n) * dt
+    fig, ax = plt.subplots(figsize=(9, 2.8))
+    swing = trace["left_swing"][:n] > 0
+    ax.fill_between(t, 0, 2, where=swing, color="tab:orange", alpha=0.15, step="post",
+                    label="left swing commanded")
+    rows = [("left foot on ground", trace["left_foot_contact"][:n], 1.0, "tab:blue")]
+    if task == "skate":
+        rows.append(("right foot on deck", trace["right_foot_on_deck"][:n], 0.0, "tab:green"))
+    else:
+        rows.append(("right foot on ground", trace["right_foot_contact"][:n], 0.0, "tab:green"))
+    for label, contact, y, color in rows:
+        ax.fill_between(t, y + 0.1, y + 0.9, where=contact > 0.5, color=color, step="post",
+                        label=label)
+    ax.set(xlim=(0, t[-1] if n else 1), ylim=(0, 2), yticks=[0.5, 1.5],
+           yticklabels=[rows[1][0], rows[0][0]], xlabel="time (s)",
+           title=f"contacts against the gait clock at {speed:.1f} m/s")
+    ax.legend(fontsize=7, loc="upper right", ncol=3)
+    return _save(fig, path)
+
+
+def joint_torques(torques, joint_names, dt, speed, path) -> Path:
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 1, figsize=(9, 5), sharex=True)
+    t = np.arange(torques.shape[0]) * dt
+    for i, name in enumerate(joint_names):
+        side = 0 if "left" in name else 1
+        axes[side].plot(t, torques[:, i], lw=0.9, label=name.removesuffix("_joint"))
+    for ax, side in zip(axes, ("left", "right")):
+        ax.set(ylabel=f"{side} leg torque (N·m)")
+        ax.legend(fontsize=7, ncol=6, loc="upper right")
+        ax.grid(alpha=0.3)
+    axes[-1].set(xlabel="time (s)")
+    axes[0].set(title=f"joint torques at {speed:.1f} m/s")
+    return _save(fig, path)
+
+
+def training_curves(metrics_jsonl: Path, path, keys=None) -> Path:
+    """Episode reward, length and task metrics of a run against env steps."""
+    plt = _pyplot()
+    lines = [json.loads(line) for line in Path(metrics_jsonl).read_text().splitlines() if line]
+    train = [r for r in lines if "train/episode_reward" in r]
+    evals = [r for r in lines if "eval/episode_reward" in r]
+    keys = keys or ["episode_reward", "episode_length", "deck_speed_error", "right_foot_on_deck"]
+    keys = [k for k in keys if any(f"train/{k}" in r or f"eval/{k}" in r for r in lines)]
+    fig, axes = plt.subplots(1, len(keys), figsize=(4 * len(keys), 3.2), squeeze=False)
+    for ax, key in zip(axes[0], keys):
+        for rows, label, style in ((train, "train", "-"), (evals, "eval", "o-")):
+            pts = [(r["env_steps"], r[f"{label}/{key}"]) for r in rows if f"{label}/{key}" in r]
+            if pts:
+                x, y = zip(*pts)
+                ax.plot(np.array(x) / 1e6, y, style, ms=3, lw=1.2, label=label)
+        ax.set(xlabel="env steps (M)", title=key)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    return _save(fig, path)

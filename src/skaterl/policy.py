@@ -1,0 +1,182 @@
+"""A trained policy as plain arrays: the deterministic actor with its observation normaliser.
+
+    action = tanh(first `action_size` outputs of MLP((obs − mean) / std)),  swish hidden layers
+
+which is Brax's PPO actor (tanh-normal, mode). Saved as `policy.npz` (weights, mean, std) with
+`policy.json` (what a robot loop needs: observation layout and scales, joint order, default
+pose and limits, action scale, control and physics steps, gait period). Runs in numpy (no JAX)
+or JAX; `skaterl.export` turns it into ONNX.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+FORMAT = "skaterl-policy"
+VERSION = 1
+SHIPPED = Path(__file__).parent / "assets" / "policies"
+ONNX_IO = {"onnx_input": "obs", "onnx_output": "action",
+           "action_to_target": "clip(default_pose + action_scale * action, joint_low, "
+                               "joint_high), joints in joint_names order"}
+
+
+class PolicyError(ValueError):
+    pass
+
+
+def _swish(x, xp):
+    """x · sigmoid(x), with sigmoid as (1 + tanh(x/2))/2 so large |x| cannot overflow."""
+    return x * 0.5 * (1.0 + xp.tanh(0.5 * x))
+
+
+@dataclasses.dataclass
+class Policy:
+    kernels: list[np.ndarray]
+    biases: list[np.ndarray]
+    obs_mean: np.ndarray
+    obs_std: np.ndarray
+    meta: dict
+
+    @property
+    def action_size(self) -> int:
+        return int(self.meta["action_size"])
+
+    @property
+    def observation_size(self) -> int:
+        return int(self.obs_mean.shape[0])
+
+    def act(self, obs, xp=np):
+        """Deterministic action(s) in [−1, 1] for observation(s) `obs` (…, obs_size)."""
+        x = (obs - self.obs_mean) / self.obs_std
+        last = len(self.kernels) - 1
+        for i, (w, b) in enumerate(zip(self.kernels, self.biases)):
+            x = x @ w + b
+            if i < last:
+                x = _swish(x, xp)
+        return xp.tanh(x[..., :self.action_size])
+
+    def targets(self, action) -> np.ndarray:
+        """Joint position targets (rad, `meta["joint_names"]` order) for an action."""
+        m = self.meta
+        return np.clip(np.asarray(m["default_pose"]) + m["action_scale"] * np.asarray(action),
+                       m["joint_low"], m["joint_high"])
+
+    def save(self, directory: Path) -> Path:
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        arrays = {"obs_mean": self.obs_mean, "obs_std": self.obs_std}
+        for i, (w, b) in enumerate(zip(self.kernels, self.biases)):
+            arrays[f"kernel_{i}"], arrays[f"bias_{i}"] = w, b
+        np.savez(directory / "policy.npz", **arrays)
+        (directory / "policy.json").write_text(json.dumps(
+            {"format": FORMAT, "version": VERSION, **self.meta, **ONNX_IO}, indent=1))
+        return directory
+
+
+def task_meta(env, config) -> dict:
+    """What a robot loop needs to know about the task `env` was built for."""
+    return {
+        "task": env.name, "observation_layout": [list(x) for x in env.observation_layout()],
+        "observation_size": env.observation_size, "action_size": env.action_size,
+        "action_scale": float(config.action_scale),
+        "joint_names": list(_leg_joint_names()), "default_pose": env.default_pose.tolist(),
+        "joint_low": env.joint_low.tolist(), "joint_high": env.joint_high.tolist(),
+        "ctrl_dt": float(config.ctrl_dt), "sim_dt": float(config.sim_dt),
+        "gait_period": float(env.schedule.period),
+        "gait": {k: float(v) for k, v in config.gait.items()},
+        "obs_scales": {"yaw_rate": float(config.obs_scales.yaw_rate),
+                       "command": [float(x) for x in config.obs_scales.command]},
+        "command": {k: list(v) if isinstance(v, tuple) else v for k, v in config.command.items()},
+        "env_config": json.loads(config.to_json()),
+    }
+
+
+def _leg_joint_names():
+    from skaterl.specs import reemc
+    return reemc.LEG_JOINT_NAMES
+
+
+def from_run(run_dir: Path) -> Policy:
+    """The newest checkpoint's actor and normaliser (device 0's copy)."""
+    from skaterl import tasks
+    from skaterl.train import checkpoint as ckpt
+    from skaterl.train.run import load_run_config
+
+    run_dir = Path(run_dir)
+    config = load_run_config(run_dir)
+    found = ckpt.latest(run_dir / "checkpoints")
+    if found is None:
+        raise PolicyError(f"run {run_dir} has no checkpoint yet")
+    meta = ckpt.read_meta(found)
+    try:
+        with np.load(found / "process_0.npz", allow_pickle=False) as data:
+            leaf = {p: data[f"leaf_{i:05d}"] for i, p in enumerate(meta["paths"])
+                    if p.startswith((".train.params.policy", ".train.normalizer."))}
+    except (zipfile.BadZipFile, OSError, ValueError, KeyError) as e:
+        raise PolicyError(f"checkpoint {found} is corrupt: {e}") from None
+    layers = sorted({p.split("'")[3] for p in leaf if p.startswith(".train.params.policy")},
+                    key=lambda name: int(name.split("_")[1]))
+    param = lambda layer, kind: leaf[f".train.params.policy['params']['{layer}']['{kind}']"][0]  # noqa: E731
+    env = tasks.make(config.task, config.env, backend="cpu")
+    return Policy(kernels=[param(n, "kernel") for n in layers],
+                  biases=[param(n, "bias") for n in layers],
+                  obs_mean=leaf[".train.normalizer.mean"][0],
+                  obs_std=leaf[".train.normalizer.std"][0],
+                  meta={**task_meta(env, config.env), "source": str(found),
+                        "env_steps": int(meta["iteration"]) * _steps_per_iteration(config)})
+
+
+def _steps_per_iteration(config) -> int:
+    p = config.ppo
+    return p.batch_size * p.num_minibatches * p.unroll_length
+
+
+def load_file(path: Path) -> Policy:
+    """A saved policy: its folder, or its policy.npz / policy.json."""
+    path = Path(path)
+    directory = path if path.is_dir() else path.parent
+    try:
+        meta = json.loads((directory / "policy.json").read_text())
+    except FileNotFoundError:
+        raise PolicyError(f"{directory} holds no policy.json") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise PolicyError(f"{directory / 'policy.json'} is corrupt: {e}") from None
+    if meta.pop("format", None) != FORMAT or meta.pop("version", None) != VERSION:
+        raise PolicyError(f"{directory / 'policy.json'} is not a {FORMAT} v{VERSION} file")
+    for key in ONNX_IO:
+        meta.pop(key, None)
+    try:
+        with np.load(directory / "policy.npz", allow_pickle=False) as data:
+            n = sum(1 for k in data.files if k.startswith("kernel_"))
+            policy = Policy(kernels=[data[f"kernel_{i}"] for i in range(n)],
+                            biases=[data[f"bias_{i}"] for i in range(n)],
+                            obs_mean=data["obs_mean"], obs_std=data["obs_std"], meta=meta)
+    except FileNotFoundError:
+        raise PolicyError(f"{directory} holds no policy.npz") from None
+    except (zipfile.BadZipFile, OSError, ValueError, KeyError) as e:
+        raise PolicyError(f"{directory / 'policy.npz'} is corrupt: {e}") from None
+    if policy.observation_size != meta["observation_size"] or n == 0:
+        raise PolicyError(f"{directory}: weights do not match observation size "
+                          f"{meta['observation_size']}")
+    return policy
+
+
+def load(source: str | Path | None = None, task: str = "skate") -> Policy:
+    """A run folder, a saved policy, or (None) the shipped policy for `task`."""
+    if source is None:
+        shipped = SHIPPED / task
+        if not (shipped / "policy.json").is_file():
+            raise PolicyError(f"no shipped policy for task {task!r}; pass a run folder or a "
+                              "policy folder")
+        return load_file(shipped)
+    path = Path(source)
+    if (path / "config.json").is_file() and (path / "checkpoints").is_dir():
+        return from_run(path)
+    if path.exists():
+        return load_file(path)
+    raise PolicyError(f"{path} is neither a run folder nor a policy (no such path)")

@@ -1,0 +1,156 @@
+"""After training: policy extraction, ONNX parity, the JAX-free runner, eval, play, errors."""
+
+import json
+import os
+import subprocess
+import sys
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from brax.training.agents.ppo import networks as ppo_networks
+
+from skaterl import deploy, evaluate, export, policy, tasks
+from skaterl.cli import main as cli_main
+from skaterl.tasks import config as task_config
+from skaterl.train import ppo as ppo_lib
+from skaterl.train.run import load_run_config
+
+
+@pytest.fixture(scope="module")
+def smoke_policy(smoke_run):
+    return policy.load(smoke_run.run_dir)
+
+
+@pytest.fixture(scope="module")
+def exported(smoke_policy, tmp_path_factory):
+    out = tmp_path_factory.mktemp("export") / "policy.onnx"
+    export.export(smoke_policy, out)
+    return out
+
+
+def _real_observations(n=16):
+    config = task_config.disable_randomness(tasks.default_config("skate"))
+    env = tasks.make("skate", config)
+    state = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(5), n))
+    step = jax.jit(jax.vmap(env.step))
+    for k in range(5):
+        state = step(state, 0.3 * jnp.sin(jnp.arange(12.0) + k) * jnp.ones((n, 12)))
+    return np.asarray(state.obs)
+
+
+def test_policy_from_a_run_acts_like_brax_deterministic_inference(smoke_run, smoke_policy):
+    config = load_run_config(smoke_run.run_dir)
+    networks = ppo_lib.make_networks(54, 12, config.ppo)
+    brax_policy = ppo_networks.make_inference_fn(networks)
+    from brax.training.acme import running_statistics
+    normalizer = running_statistics.RunningStatisticsState(
+        count=jnp.ones(()), mean=jnp.asarray(smoke_policy.obs_mean),
+        summed_variance=jnp.zeros(54), std=jnp.asarray(smoke_policy.obs_std))
+    params = {"params": {f"hidden_{i}": {"kernel": jnp.asarray(w), "bias": jnp.asarray(b)}
+                         for i, (w, b) in enumerate(zip(smoke_policy.kernels, smoke_policy.biases))}}
+    act = brax_policy((normalizer, params), deterministic=True)
+    obs = np.random.default_rng(0).normal(size=(32, 54)).astype(np.float32)
+    want = np.asarray(act(jnp.asarray(obs), jax.random.PRNGKey(0))[0])
+    np.testing.assert_allclose(smoke_policy.act(obs), want, atol=1e-5)
+    np.testing.assert_allclose(np.asarray(smoke_policy.act(jnp.asarray(obs), jnp)), want, atol=1e-5)
+    assert smoke_policy.meta["task"] == "skate" and len(smoke_policy.meta["joint_names"]) == 12
+
+
+def test_onnx_export_matches_the_jax_policy_on_random_and_real_observations(smoke_policy, exported):
+    import onnxruntime
+    session = onnxruntime.InferenceSession(str(exported), providers=["CPUExecutionProvider"])
+    random_obs = np.random.default_rng(1).normal(0, 2, size=(64, 54)).astype(np.float32)
+    for obs in (random_obs, _real_observations()):
+        onnx_action = session.run(None, {"obs": obs})[0]
+        jax_action = np.asarray(jax.jit(lambda o: smoke_policy.act(o, jnp))(jnp.asarray(obs)))
+        np.testing.assert_allclose(onnx_action, jax_action, atol=1e-5)
+    sidecar = json.loads(exported.with_suffix(".json").read_text())
+    assert sidecar["observation_size"] == 54 and sidecar["ctrl_dt"] == 0.02
+    assert [n for n, _ in sidecar["observation_layout"]][-3:] == ["deck_pos", "deck_linvel",
+                                                                   "deck_angvel"]
+    assert len(sidecar["default_pose"]) == 12 and sidecar["action_scale"] == 0.3
+
+
+def test_saved_policy_folder_loads_back_identically(smoke_policy, exported):
+    again = policy.load(exported.parent)
+    obs = _real_observations(4)
+    np.testing.assert_array_equal(again.act(obs), smoke_policy.act(obs))
+
+
+def test_plain_mujoco_observation_equals_the_tasks(smoke_policy):
+    config = task_config.disable_randomness(tasks.default_config("skate"))
+    config.reset.joint_noise = 0.0
+    config.reset.random_phase = False
+    config.command.lin_vel_x = (0.5, 0.5)
+    env = tasks.make("skate", config)
+    state = env.reset(jax.random.PRNGKey(0))
+    runner = deploy.Runner(smoke_policy, sim_dt=0.004, command=(0.5, 0.0, 0.0))
+    np.testing.assert_allclose(runner.observation(), np.asarray(state.obs), atol=1e-5)
+    action = jnp.asarray(smoke_policy.act(np.asarray(state.obs)))
+    state = env.step(state, action)
+    runner.step()
+    # one control step later: same physics up to the backend's cold solver start
+    np.testing.assert_allclose(runner.observation(), np.asarray(state.obs), atol=0.05)
+
+
+def test_deploy_sim_runs_the_onnx_policy_at_1khz_and_reports_eval_metrics(exported):
+    result = deploy.deploy_sim(exported, speeds=(0.3, 0.6), seconds=1.0, sim_dt=0.001)
+    assert result["sim_dt"] == 0.001 and set(result["rows"]) == {"0.30", "0.60"}
+    for row in result["rows"].values():
+        assert {"survival_rate", "speed_error_mps", "right_foot_on_deck", "slip_distance_m",
+                "pushes_per_cycle", "heading_drift_deg", "distance_m", "mech_power_W"} <= set(row)
+        assert all(np.isfinite(v) for v in row.values())
+    assert "jax" not in subprocess.run(
+        [sys.executable, "-c", "import sys, skaterl.deploy as d; d.deploy_sim(sys.argv[1], (0.5,),"
+         " 0.2); print(' '.join(m for m in sys.modules if m.split('.')[0] == 'jax'))",
+         str(exported)], capture_output=True, text=True, check=True).stdout.split()
+
+
+def test_eval_writes_metrics_and_plots(smoke_policy, tmp_path):
+    result = evaluate.evaluate(smoke_policy, speeds=(0.2, 0.6), episodes=2, seconds=1.0,
+                               conditions={"friction": 0.6, "board_mass": 1.2}, out=tmp_path)
+    saved = json.loads((tmp_path / "metrics.json").read_text())
+    assert saved["rows"].keys() == {"0.20", "0.60"} and saved["conditions"]["friction"] == 0.6
+    for row in result["rows"].values():
+        assert row["episodes"] == 2 and 0.0 <= row["survival_rate"] <= 1.0
+        assert all(np.isfinite(v) for v in row.values())
+    for name in ("speed_vs_command.png", "gait_diagram.png", "joint_torques.png"):
+        assert (tmp_path / name).stat().st_size > 10_000
+    with pytest.raises(ValueError, match="unknown eval condition 'ice'"):
+        evaluate.evaluate(smoke_policy, conditions={"ice": 1.0})
+
+
+def test_eval_cli_on_a_run_adds_training_curves(smoke_run):
+    code = cli_main(["eval", str(smoke_run.run_dir), "--speeds", "0.4", "--episodes", "2",
+                     "--seconds", "0.5"])
+    assert code == 0
+    assert (smoke_run.run_dir / "eval" / "training_curves.png").stat().st_size > 10_000
+
+
+def test_play_writes_an_mp4_and_an_eight_frame_strip(exported, tmp_path):
+    from skaterl import play
+    result = play.play(exported, tmp_path, speed=0.4, seconds=1.0, width=160, height=120)
+    assert os.path.getsize(result["video"]) > 1_000
+    import imageio.v3 as iio
+    strip = iio.imread(result["strip"])
+    assert strip.shape == (60, 8 * 80, 3)
+
+
+def test_bad_policy_paths_and_files_get_clear_errors(tmp_path, exported, monkeypatch):
+    with pytest.raises(policy.PolicyError, match="neither a run folder nor a policy"):
+        policy.load(tmp_path / "missing")
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    (broken / "policy.json").write_text(
+        json.dumps({"format": "skaterl-policy", "version": 1, "observation_size": 54}))
+    (broken / "policy.npz").write_bytes(b"garbage")
+    with pytest.raises(policy.PolicyError, match="corrupt"):
+        policy.load(broken)
+    bad_onnx = tmp_path / "bad.onnx"
+    bad_onnx.write_bytes(b"garbage")
+    assert cli_main(["deploy-sim", str(bad_onnx), "--seconds", "0.1"]) == 2
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert cli_main(["view", str(exported)]) == 2
