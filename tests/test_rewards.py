@@ -88,9 +88,16 @@ def test_contact_force_excess_counts_only_force_above_the_limit():
 def test_phase_change_pays_for_touchdowns_and_liftoffs_the_clock_asks_for():
     was = jnp.array([False, True])
     now = jnp.array([True, False])
-    assert f(R.gait_phase_change(was, now, jnp.array([STANCE, SWING]))) == 2.0
-    assert f(R.gait_phase_change(was, now, jnp.array([SWING, STANCE]))) == 0.0
-    assert f(R.gait_phase_change(now, now, jnp.array([STANCE, SWING]))) == 0.0
+    held = jnp.array([10, 10])
+    assert f(R.gait_phase_change(was, now, jnp.array([STANCE, SWING]), held, 5)) == 2.0
+    assert f(R.gait_phase_change(was, now, jnp.array([SWING, STANCE]), held, 5)) == 0.0
+    assert f(R.gait_phase_change(now, now, jnp.array([STANCE, SWING]), held, 5)) == 0.0
+
+
+def test_phase_change_ignores_a_foot_chattering_at_the_contact_threshold():
+    was, now = jnp.array([False, True]), jnp.array([True, False])
+    just_changed = jnp.array([1, 1])
+    assert f(R.gait_phase_change(was, now, jnp.array([STANCE, SWING]), just_changed, 5)) == 0.0
 
 
 def test_joint_velocity_rate_sees_first_and_second_differences():

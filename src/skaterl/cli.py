@@ -223,7 +223,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run folder, policy folder or policy.onnx (default: shipped policy)")
     p.add_argument("--speed", type=float, default=0.4)
     p.add_argument("--seconds", type=float, default=10.0)
-    p.add_argument("--camera", default="track")
+    p.add_argument("--camera", default="follow", help="follow, side or track")
     p.add_argument("--width", type=int, default=640)
     p.add_argument("--height", type=int, default=480)
     p.add_argument("--out", default="out/play")

@@ -10,6 +10,17 @@ from __future__ import annotations
 import numpy as np
 
 
+TOUCHDOWN_AIR_TIME = 0.1    # s off the ground before a contact counts as a new push
+
+
+def _touchdowns(contact: np.ndarray, air_steps: int) -> np.ndarray:
+    """1 where a foot lands after at least `air_steps` steps in the air (worlds, steps)."""
+    air = np.zeros(contact.shape, int)
+    for t in range(1, contact.shape[1]):
+        air[:, t] = np.where(contact[:, t - 1], 0, air[:, t - 1] + 1)
+    return (contact & (air >= air_steps)).astype(float)
+
+
 def _masked_mean(x, mask):
     return float(np.sum(x * mask) / max(np.sum(mask), 1))
 
@@ -41,8 +52,8 @@ def episode_metrics(task: str, records: dict, alive: np.ndarray, terminated: np.
         return out
     speed, command = records["deck_speed"], records["command_speed"]
     on_deck = records["right_foot_on_deck"]
-    contact = records["left_foot_contact"] > 0.5
-    touchdowns = (contact[:, 1:] & ~contact[:, :-1]) * alive[:, 1:]
+    touchdowns = _touchdowns(records["left_foot_contact"] > 0.5,
+                             int(round(TOUCHDOWN_AIR_TIME / dt))) * alive
     cycles = np.maximum(lengths * dt / gait_period, 1e-9)
     heading = np.unwrap(records["heading"], axis=1)
     heading_end = np.take_along_axis(heading, last, axis=1)[:, 0]

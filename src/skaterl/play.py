@@ -1,5 +1,5 @@
 """`skaterl play`: an mp4 of a policy skating (or walking) at a chosen speed, filmed by the
-`track` camera that follows the robot, and a strip of 8 frames as one PNG (like the paper's
+camera that follows the robot, and a strip of 8 frames as one PNG (like the paper's
 Fig. 2). Runs in plain MuJoCo at the policy's training physics step, headless.
 `skaterl view`: the same run in `mujoco.viewer` where a display exists."""
 
@@ -19,12 +19,15 @@ STRIP_FRAMES = 8
 
 
 def play(source, out_dir: Path, speed: float = 0.4, seconds: float = 10.0, width: int = 640,
-         height: int = 480, camera: str = "track") -> dict:
+         height: int = 480, camera: str = "follow") -> dict:
+    """`camera`: "follow" (tracks the robot from its right side) or a camera of the scene."""
     policy = deploy.load_any(source)
     runner = deploy.Runner(policy, sim_dt=policy.meta["sim_dt"], command=(speed, 0.0, 0.0))
-    cameras = [runner.model.camera(i).name for i in range(runner.model.ncam)]
+    cameras = ["follow"] + [runner.model.camera(i).name for i in range(runner.model.ncam)]
     if camera not in cameras:
         raise ValueError(f"unknown camera {camera!r}; choose one of {', '.join(cameras)}")
+    if camera == "follow":
+        camera = render.follow_camera(runner.model)
     renderer = render.make_renderer(runner.model, width, height)
     every = max(1, round(1.0 / (FPS * policy.meta["ctrl_dt"])))
     frames = [render.render_frame(renderer, runner.data, camera)]

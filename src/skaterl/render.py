@@ -24,7 +24,19 @@ def make_renderer(model: mujoco.MjModel, width: int = 960, height: int = 720) ->
         raise RenderError(f"cannot render offscreen with MUJOCO_GL={backend}: {err}; {hint}") from err
 
 
-def render_frame(renderer: mujoco.Renderer, data: mujoco.MjData, camera: str) -> np.ndarray:
+def follow_camera(model: mujoco.MjModel, body: str = "base_link", distance: float = 2.8,
+                  azimuth: float = 90.0, elevation: float = -12.0) -> mujoco.MjvCamera:
+    """A camera that tracks `body` from the side (robot's left is away from the camera)."""
+    camera = mujoco.MjvCamera()
+    camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+    camera.trackbodyid = model.body(body).id
+    camera.distance, camera.azimuth, camera.elevation = distance, azimuth, elevation
+    camera.lookat[:] = (0.0, 0.0, 0.6)
+    return camera
+
+
+def render_frame(renderer: mujoco.Renderer, data: mujoco.MjData,
+                 camera: str | mujoco.MjvCamera) -> np.ndarray:
     option = mujoco.MjvOption()
     option.geomgroup[:] = (1, 1, 1, 0, 0, 0)   # floor, visual; hide collision boxes and sites
     renderer.update_scene(data, camera=camera, scene_option=option)

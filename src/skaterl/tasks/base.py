@@ -167,6 +167,7 @@ class LeggedTask(Env):
         return {"rng": rng, "command": self._sample_command(k_cmd), "phase": phase,
                 "last_action": jnp.zeros(n), "joint_vel_1": jnp.zeros(n),
                 "joint_vel_2": jnp.zeros(n), "in_contact": jnp.ones(2, bool),
+                "contact_steps": jnp.zeros(2, jnp.int32),
                 "task_steps": jnp.zeros((), jnp.int32), "command_steps": jnp.zeros((), jnp.int32),
                 "truncation": jnp.zeros(()),
                 "params": randomize.sample_params(self.model, self._randomize_index,
@@ -255,7 +256,9 @@ class LeggedTask(Env):
                                                    r.foot_full_speed),
             "contact_force_excess": R.contact_force_excess(readings.foot_force,
                                                            r.contact_force_limit),
-            "gait_phase_change": R.gait_phase_change(info["in_contact"], in_contact, swing),
+            "gait_phase_change": R.gait_phase_change(
+                info["in_contact"], in_contact, swing, info["contact_steps"],
+                round(r.phase_change_min_time / self.dt)),
             "joint_velocity_rate": R.joint_velocity_rate(readings.joint_vel, info["joint_vel_1"],
                                                          info["joint_vel_2"]),
             "pose_bias": R.pose_bias(readings.joint_pos, self.default_pose),
@@ -320,6 +323,8 @@ class LeggedTask(Env):
         info["command_steps"] = jnp.where(resample, 0, info["command_steps"])
         info.update(last_action=action, joint_vel_2=info["joint_vel_1"],
                     joint_vel_1=readings.joint_vel, in_contact=in_contact, rng=rng,
+                    contact_steps=jnp.where(in_contact == info["in_contact"],
+                                            info["contact_steps"] + 1, 0),
                     truncation=truncated.astype(jnp.float32))
         obs = self._observe(m, readings, info, k_obs)
 

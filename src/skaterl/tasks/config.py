@@ -62,6 +62,9 @@ def base_config() -> ml_collections.ConfigDict:
             "stand_still_command": 0.1,      # m/s below which r8 applies (walking paper)
             "foot_full_speed": 0.2,          # m/s where the swing-speed clock saturates (Singh)
             "contact_force_limit": 1500.0,   # N (walking paper r12)
+            "phase_change_min_time": 0.1,    # s a foot must hold its contact state before r13
+                                             # pays for a change (choice: without it a foot
+                                             # tapping at the threshold farms r13)
             "base_height_target": 0.8,       # m (walking paper r17)
         },
         "contact_force": 20.0,       # N of sole force that counts as contact (choice: ~3% of weight)

@@ -84,11 +84,13 @@ def contact_force_excess(foot_force, limit):
     return jnp.sum(jnp.maximum(foot_force - limit, 0.0))
 
 
-def gait_phase_change(was_in_contact, in_contact, swing):
-    """Number of feet whose contact changed this step into the state the clock asks for;
-    walking r13 ("+1 when the gait phase changes", to promote taking steps)."""
+def gait_phase_change(was_in_contact, in_contact, swing, steps_in_state, min_steps):
+    """Number of feet whose contact changed this step into the state the clock asks for,
+    after holding the previous state for at least `min_steps`; walking r13 ("+1 when the gait
+    phase changes", to promote taking steps). The hold keeps a foot that chatters at the
+    contact threshold from collecting it every other step."""
     wants_contact = swing < 0.0
-    changed = was_in_contact != in_contact
+    changed = (was_in_contact != in_contact) & (steps_in_state >= min_steps)
     return jnp.sum(changed & (in_contact == wants_contact)).astype(jnp.float32)
 
 
