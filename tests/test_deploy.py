@@ -154,3 +154,13 @@ def test_bad_policy_paths_and_files_get_clear_errors(tmp_path, exported, monkeyp
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     assert cli_main(["view", str(exported)]) == 2
+
+
+def test_export_and_deploy_sim_commands_on_a_run(smoke_run, tmp_path):
+    assert cli_main(["export", str(smoke_run.run_dir), "--out", str(tmp_path / "policy.onnx")]) == 0
+    for name in ("policy.onnx", "policy.json", "policy.npz"):
+        assert (tmp_path / name).stat().st_size > 1_000
+    out = tmp_path / "deploy.json"
+    assert cli_main(["deploy-sim", str(tmp_path / "policy.onnx"), "--speeds", "0.5",
+                     "--seconds", "0.2", "--out", str(out)]) == 0
+    assert json.loads(out.read_text())["rows"]["0.50"]["episodes"] == 1

@@ -112,8 +112,9 @@ def _play(args) -> int:
     from skaterl import play
     result = play.play(args.policy, args.out, args.speed, args.seconds, args.width, args.height,
                        args.camera)
-    print(f"wrote {result['video']} ({result['seconds']:.1f} s"
-          f"{', fell' if result['fell'] else ''}) and {result['strip']}")
+    falls = (f", {result['falls']} fall(s), the first after {result['first_fall_s']:.1f} s"
+             if result["falls"] else ", no fall")
+    print(f"wrote {result['video']} ({result['seconds']:.1f} s{falls}) and {result['strip']}")
     return 0
 
 
@@ -127,8 +128,8 @@ def _export(args) -> int:
     from pathlib import Path
 
     from skaterl import export, policy
-    pol = policy.load(args.run)
-    out = Path(args.out) if args.out else Path(args.run) / "policy.onnx"
+    pol = policy.load(args.source)
+    out = Path(args.out) if args.out else Path(args.source) / "policy.onnx"
     export.export(pol, out)
     print(f"wrote {out}, {out.with_suffix('.json')} and {out.parent / 'policy.npz'}")
     return 0
@@ -235,7 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=_view)
 
     p = sub.add_parser("export", help="write policy.onnx (+ .json sidecar, policy.npz)")
-    p.add_argument("run", metavar="RUN", help="run folder (or policy folder)")
+    p.add_argument("source", metavar="RUN", help="run folder (or policy folder)")
     p.add_argument("--out", default=None, help="default: RUN/policy.onnx")
     p.set_defaults(run=_export)
 

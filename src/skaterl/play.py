@@ -1,6 +1,7 @@
 """`skaterl play`: an mp4 of a policy skating (or walking) at a chosen speed, filmed by the
 camera that follows the robot, and a strip of 8 frames as one PNG (like the paper's
-Fig. 2). Runs in plain MuJoCo at the policy's training physics step, headless.
+Fig. 2). Runs in plain MuJoCo at the policy's training physics step, headless; after a fall
+the next episode starts and filming goes on.
 `skaterl view`: the same run in `mujoco.viewer` where a display exists."""
 
 from __future__ import annotations
@@ -31,14 +32,15 @@ def play(source, out_dir: Path, speed: float = 0.4, seconds: float = 10.0, width
     renderer = render.make_renderer(runner.model, width, height)
     every = max(1, round(1.0 / (FPS * policy.meta["ctrl_dt"])))
     frames = [render.render_frame(renderer, runner.data, camera)]
-    step = [0]
-
-    def film(r):
-        step[0] += 1
-        if step[0] % every == 0:
-            frames.append(render.render_frame(renderer, r.data, camera))
-
-    trace = runner.run(seconds, on_step=film)
+    falls, first_fall = 0, None
+    steps = int(round(seconds / policy.meta["ctrl_dt"]))
+    for k in range(1, steps + 1):
+        if runner.step()["done"]:              # keep filming: start the next episode
+            falls += 1
+            first_fall = first_fall or k * policy.meta["ctrl_dt"]
+            runner.reset()
+        if k % every == 0:
+            frames.append(render.render_frame(renderer, runner.data, camera))
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     video = out_dir / f"{policy.meta['task']}_{speed:.1f}mps.mp4"
@@ -47,8 +49,7 @@ def play(source, out_dir: Path, speed: float = 0.4, seconds: float = 10.0, width
     strip = render.write_png(out_dir / f"{policy.meta['task']}_{speed:.1f}mps_strip.png",
                              np.concatenate([frames[i][::2, ::2] for i in picks], axis=1))
     return {"video": str(video), "strip": str(strip), "frames": len(frames),
-            "seconds": len(trace["done"]) * policy.meta["ctrl_dt"],
-            "fell": bool(trace["done"][-1])}
+            "seconds": steps * policy.meta["ctrl_dt"], "falls": falls, "first_fall_s": first_fall}
 
 
 def view(source, speed: float = 0.4) -> None:
