@@ -245,6 +245,34 @@ def test_cpu_params_give_each_world_the_model_with_those_fields(model):
     assert float(jnp.abs(state.measurements.qpos[0] - state.measurements.qpos[2]).max()) > 1e-3
 
 
+def test_cpu_params_that_change_mid_run_reach_only_the_worlds_they_change(model):
+    """The backend writes a world's model only when its values change (an episode restart):
+    a change must still reach that world, and going back must restore the base model."""
+    key = model.key("home")
+    backend = sim.make_backend("cpu", model, N_SUBSTEPS)
+    base = np.tile(model.geom_friction, (N_WORLDS, 1, 1)).astype(np.float32)
+    slippery = base.copy()
+    slippery[1, :, 0] = 0.2
+    schedule = [base, slippery, slippery, base]          # world 1 changes twice, others never
+    qpos = jnp.tile(jnp.asarray(key.qpos, jnp.float32), (N_WORLDS, 1))
+    ctrl = jnp.tile(jnp.asarray(key.ctrl, jnp.float32) + 0.2, (N_WORLDS, 1))
+    init, step = jax.jit(jax.vmap(backend.init)), jax.jit(jax.vmap(backend.step))
+    state = init(qpos, jnp.zeros((N_WORLDS, model.nv)), ctrl, {"geom_friction": base})
+    for friction in schedule:
+        state = step(state, ctrl, {"geom_friction": jnp.asarray(friction)})
+    for world in range(N_WORLDS):
+        edited = copy.deepcopy(model)
+        data = mujoco.MjData(edited)
+        data.qpos[:], data.ctrl[:] = np.asarray(qpos[world]), np.asarray(ctrl[world])
+        for friction in schedule:
+            edited.geom_friction[:] = friction[world]
+            data.qacc_warmstart[:] = 0.0
+            for _ in range(N_SUBSTEPS):
+                mujoco.mj_step(edited, data)
+        np.testing.assert_allclose(state.measurements.qpos[world], data.qpos, atol=1e-6)
+    assert float(jnp.abs(state.measurements.qpos[0] - state.measurements.qpos[1]).max()) > 1e-6
+
+
 def test_params_outside_the_randomisable_fields_are_refused(model):
     backend = sim.make_backend("cpu", model, N_SUBSTEPS)
     with pytest.raises(ValueError, match="cannot be randomised.*geom_friction"):

@@ -59,6 +59,27 @@ def test_board_does_not_creep_away_under_the_standing_robot(skate_scene):
     assert abs(quat_roll(data.qpos[model.joint("deck_free").qposadr[0] + 3:][:4])) < 0.03
 
 
+def test_physics_only_twin_steps_bit_for_bit_like_the_full_scene(skate_scene):
+    """What the tasks step (`visuals=False`) is the rendered scene's dynamics, exactly."""
+    full, bare = skate_scene.model, scene.load("skate", visuals=False).model
+    assert bare.ngeom < full.ngeom and bare.ntex == 0 and bare.nmat == 0
+    assert mujoco.mj_sizeModel(bare) < mujoco.mj_sizeModel(full) / 20
+    for field in ("nq", "nv", "nu", "nbody", "njnt", "nsite", "nsensordata"):
+        assert getattr(bare, field) == getattr(full, field), field
+    np.testing.assert_array_equal(bare.body_mass, full.body_mass)
+    data_full, data_bare = scene.home_data(skate_scene), mujoco.MjData(bare)
+    mujoco.mj_resetDataKeyframe(bare, data_bare, bare.key("home").id)
+    rng = np.random.default_rng(0)
+    for i in range(250):                     # 1 s of a jerky servo target: contacts change
+        if i % 10 == 0:
+            data_full.ctrl[:] = data_bare.ctrl[:] = full.key("home").ctrl + rng.uniform(
+                -0.3, 0.3, full.nu)
+        mujoco.mj_step(full, data_full)
+        mujoco.mj_step(bare, data_bare)
+    np.testing.assert_array_equal(data_bare.qpos, data_full.qpos)
+    np.testing.assert_array_equal(data_bare.sensordata, data_full.sensordata)
+
+
 def _gl_library_missing():
     import ctypes.util
     import os

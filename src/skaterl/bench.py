@@ -39,9 +39,29 @@ class Row:
     compile_s: float | None
 
 
+def _start(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+    """(qpos, ctrl) the rows start from: the `home` keyframe, else qpos0 with zero controls."""
+    try:
+        key = model.key("home")
+    except KeyError:
+        return model.qpos0.copy(), np.zeros(model.nu)
+    return np.asarray(key.qpos).copy(), np.asarray(key.ctrl).copy()
+
+
+def load_xml(path) -> mujoco.MjModel:
+    """Any MJCF file, to bench another model (e.g. Brax's humanoid) with the same rows."""
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise ValueError(f"--xml {str(path)!r}: no such file")
+    try:
+        return mujoco.MjModel.from_xml_path(str(path))
+    except ValueError as err:
+        raise ValueError(f"--xml {str(path)!r} is not a loadable MJCF model: {err}") from None
+
+
 def _home_state(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
     data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    data.qpos[:], data.ctrl[:] = _start(model)
     mujoco.mj_forward(model, data)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state = np.empty(mujoco.mj_stateSize(model, spec))
@@ -72,9 +92,9 @@ def ceiling(model, batch, n_substeps, control_steps, nthread) -> Row:
 def backend_row(name, model, batch, n_substeps, control_steps, nthread) -> Row:
     options = {"nthread": nthread} if name == "cpu" else {}
     backend = sim.make_backend(name, model, n_substeps, **options)
-    key = model.key("home")
-    qpos = jnp.tile(jnp.asarray(key.qpos), (batch, 1))
-    ctrl = jnp.tile(jnp.asarray(key.ctrl), (batch, 1))
+    qpos0, ctrl0 = _start(model)
+    qpos = jnp.tile(jnp.asarray(qpos0), (batch, 1))
+    ctrl = jnp.tile(jnp.asarray(ctrl0), (batch, 1))
     state = jax.jit(jax.vmap(backend.init))(qpos, jnp.zeros((batch, model.nv)), ctrl)
 
     def unroll(s, length):
@@ -100,13 +120,17 @@ def backend_row(name, model, batch, n_substeps, control_steps, nthread) -> Row:
 
 
 def run(scene_name="skate", backends=None, batch_sizes=(64, 256, 1024), n_substeps=5,
-        control_steps=10, nthread=None, out=None, log=print) -> dict:
+        control_steps=10, nthread=None, out=None, log=print, xml=None) -> dict:
+    """The table for `scene_name` (the model the tasks step), or for the MJCF file `xml`."""
     backends = tuple(backends or sim.available_backends())
     for name in backends:
         if name not in sim.BACKENDS:
             raise ValueError(f"unknown backend {name!r}; choose from {', '.join(sim.BACKENDS)}")
     nthread = nthread or os.cpu_count() or 1
-    model = scene.load(scene_name).model
+    if xml is not None:
+        model, scene_name = load_xml(xml), str(xml)
+    else:
+        model = scene.load(scene_name, visuals=False).model     # the model the tasks step
     rows = []
     for batch in batch_sizes:
         rows.append(ceiling(model, batch, n_substeps, control_steps, nthread))

@@ -33,7 +33,7 @@ def _bench(args) -> int:
     print(bench.HEADER)
     result = bench.run(scene_name=args.scene, backends=args.backends,
                        batch_sizes=tuple(args.batch), control_steps=args.steps,
-                       nthread=args.threads, out=args.out)
+                       nthread=args.threads, out=args.out, xml=args.xml)
     print()
     print(bench.format_table(result))
     print(f"\nwrote {args.out}")
@@ -179,6 +179,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--batch", type=int, nargs="+", default=[64, 256, 1024])
     p.add_argument("--steps", type=int, default=10, help="control steps timed per row")
     p.add_argument("--threads", type=int, default=None, help="cpu threads (default: all cores)")
+    p.add_argument("--xml", default=None, metavar="MJCF",
+                   help="bench this MJCF file instead of a scene (e.g. Brax's humanoid.xml)")
     p.add_argument("--out", default="bench/results.json")
     p.set_defaults(run=_bench)
 

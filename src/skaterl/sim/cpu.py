@@ -13,6 +13,7 @@ import copy
 import functools
 import os
 import threading
+import time
 from typing import Sequence
 
 import jax
@@ -70,7 +71,9 @@ class CpuBackend(Backend):
         self._datas = [mujoco.MjData(model) for _ in range(self.nthread)]
         self._forward_data = mujoco.MjData(model)
         self._param_models: list[mujoco.MjModel] = []   # per-world copies that take `params`
+        self._written: dict[str, np.ndarray] = {}        # what each of those copies holds
         self._lock = threading.Lock()   # pmap may call back from several device threads
+        self.physics_seconds = 0.0      # wall time spent in `mujoco.rollout` (profiling)
 
     # -- host side ------------------------------------------------------------------------
     def _models_for(self, nbatch: int):
@@ -82,7 +85,11 @@ class CpuBackend(Backend):
         return self.world_models
 
     def _models_with(self, nbatch: int, names: tuple[str, ...], values: tuple[np.ndarray, ...]):
-        """Per-world models with this step's parameter overrides written into them."""
+        """Per-world models with this step's parameter overrides written into them.
+
+        A world's parameters change only when its episode restarts, so only the worlds whose
+        values differ from what their model holds are written (one vectorised compare per
+        field instead of `nbatch` writes)."""
         base = self._models_for(nbatch)
         if not names:
             return base
@@ -90,11 +97,18 @@ class CpuBackend(Backend):
             i = len(self._param_models)
             source = base if isinstance(base, mujoco.MjModel) else base[i]
             self._param_models.append(copy.deepcopy(source))
+            self._written.clear()                   # new models: write every world once
         models = self._param_models[:nbatch]
         for name, value in zip(names, values):
             value = np.asarray(value, np.float64).reshape(nbatch, *getattr(self.model, name).shape)
-            for model, world_value in zip(models, value):
-                getattr(model, name)[:] = world_value
+            held = self._written.get(name)
+            if held is None or held.shape[0] < nbatch:
+                held = np.array([getattr(m, name) for m in self._param_models])
+                self._written[name] = held
+            changed = np.flatnonzero(np.any((value != held[:nbatch]).reshape(nbatch, -1), axis=1))
+            for i in changed:
+                getattr(models[i], name)[:] = value[i]
+            held[changed] = value[changed]
         return models
 
     def _host_step(self, names, hi, lo, ctrl, *values):
@@ -103,9 +117,12 @@ class CpuBackend(Backend):
         ctrl = np.asarray(ctrl, np.float64).reshape(state.shape[0], 1, -1)
         ctrl = np.repeat(ctrl, self.n_substeps, axis=1)
         with self._lock:
+            models = self._models_with(state.shape[0], names, values)
+            start = time.perf_counter()
             states, sensordata = self._rollout.rollout(
-                self._models_with(state.shape[0], names, values), self._datas, state, ctrl,
+                models, self._datas, state, ctrl,
                 initial_warmstart=np.zeros((state.shape[0], self.model.nv)))
+            self.physics_seconds += time.perf_counter() - start
         new_hi, new_lo = _split(states[:, -1])
         return (new_hi.reshape(*lead, self.nstate), new_lo.reshape(*lead, self.nstate),
                 sensordata[:, -1].astype(np.float32).reshape(*lead, self.model.nsensordata))

@@ -84,7 +84,7 @@ class LeggedTask(Env):
         task_config.validate(config, self.reward_terms())
         self.config = config
         self.schedule = self._schedule()
-        scene = scenes.load(self.scene_name)
+        scene = scenes.load(self.scene_name, visuals=False)
         model = copy.deepcopy(scene.model)
         model.opt.timestep = config.sim_dt
         self.model = model

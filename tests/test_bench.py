@@ -1,0 +1,50 @@
+"""The benchmarks run and report consistent tables (their numbers are not asserted: timings
+belong in the benchmarks, not in tests)."""
+
+import json
+import pathlib
+
+import pytest
+
+from skaterl import bench, bench_train, cli
+
+BRAX_HUMANOID = pathlib.Path(__import__("brax").__file__).parent / "envs/assets/humanoid.xml"
+
+
+def test_backends_bench_writes_rows_and_ratios_for_the_skate_scene(tmp_path):
+    out = tmp_path / "results.json"
+    result = bench.run(backends=("cpu",), batch_sizes=(4,), control_steps=2, out=out,
+                       log=lambda *_: None)
+    assert json.loads(out.read_text()) == json.loads(json.dumps(result))
+    assert [(r["backend"], r["batch"]) for r in result["rows"]] == [("ceiling", 4), ("cpu", 4)]
+    row = result["rows"][1]
+    assert row["physics_steps_per_s"] == pytest.approx(5 * row["control_steps_per_s"])
+    assert result["ratios"][0]["cpu_over_ceiling"] > 0
+    assert "cpu_over_mjx" not in result["ratios"][0]
+
+
+def test_backends_bench_takes_any_mjcf_file(tmp_path):
+    result = bench.run(backends=("cpu",), batch_sizes=(4,), control_steps=2, xml=BRAX_HUMANOID,
+                       log=lambda *_: None)
+    assert result["scene"] == str(BRAX_HUMANOID)
+    assert len(result["rows"]) == 2
+
+
+def test_backends_bench_refuses_a_missing_or_broken_file(tmp_path, capsys):
+    assert cli.main(["bench", "--xml", str(tmp_path / "none.xml")]) == 2
+    assert "no such file" in capsys.readouterr().err
+    broken = tmp_path / "broken.xml"
+    broken.write_text("<mujoco><worldbody><geom type='sphere'/></worldbody")
+    assert cli.main(["bench", "--xml", str(broken)]) == 2
+    assert "is not a loadable MJCF model" in capsys.readouterr().err
+
+
+def test_train_bench_splits_an_iteration_into_physics_and_the_rest(tmp_path):
+    result = bench_train.run("skate", "smoke", iterations=1, out=tmp_path / "t.json",
+                             log=lambda *_: None)
+    shares = result["time_shares"]
+    assert sum(shares.values()) == pytest.approx(1.0)
+    assert set(result["env_steps_per_s"]) == {"physics", "task", "collect", "ppo"}
+    assert result["physics_inside_ppo_steps_per_s"] > result["env_steps_per_s"]["ppo"]
+    assert 0 < result["ppo_over_physics_inside_ppo"] < 1
+    assert "physics: the policy's states cost more" in shares
