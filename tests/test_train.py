@@ -60,6 +60,17 @@ def test_resume_after_two_iterations_matches_an_uninterrupted_run(tmp_path):
     assert a.keys() == b.keys()
     for key in a:
         np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    unchanged = json.loads((stopped.run_dir / "config.json").read_text())
+    assert not list(stopped.run_dir.glob("config.until-*.json"))
+
+    longer = train.load_run_config(stopped.run_dir)        # extend the finished run
+    train.apply_override(longer, "ppo.num_timesteps=640")
+    extended = train.train(longer, run_dir=stopped.run_dir, resume=True, progress=False,
+                           stop_after=1)
+    assert extended.iteration == 5
+    assert train.load_run_config(stopped.run_dir).ppo.num_timesteps == 640
+    before = json.loads((stopped.run_dir / "config.until-00000004.json").read_text())
+    assert before == unchanged and before["ppo"]["num_timesteps"] == 320
 
 
 def test_bad_checkpoints_get_one_clear_error(smoke_run, tmp_path):
@@ -203,3 +214,19 @@ def test_ctrl_c_writes_a_checkpoint_and_kill_9_loses_only_the_time_since_the_las
     assert int(ckpt.latest(tmp_path / "ctrlc" / "checkpoints").name) == stopped_at
     config = train.load_run_config(tmp_path / "ctrlc")
     assert config.ppo.num_timesteps == 8000
+
+
+def test_a_checkpoint_counts_only_once_every_process_has_written_its_part(tmp_path):
+    """Processes of one run add their arrays to the same checkpoint one by one (whoever is
+    first renames the folder into place); `latest` skips it until all are there."""
+    tree = {"w": np.arange(3.0)}
+    meta = {"task": "skate", "num_processes": 2}
+    ckpt.save(tmp_path, 1, tree, meta, process_index=0)
+    ckpt.save(tmp_path, 1, tree, meta, process_index=1)
+    ckpt.save(tmp_path, 2, tree, meta, process_index=1)      # process 0 not done with 2 yet
+    assert ckpt.latest(tmp_path) == tmp_path / "00000001"
+    ckpt.save(tmp_path, 2, tree, meta, process_index=0)
+    assert ckpt.latest(tmp_path) == tmp_path / "00000002"
+    assert sorted(p.name for p in (tmp_path / "00000002").iterdir()) == [
+        "meta.json", "process_0.npz", "process_1.npz"]
+    assert not list(tmp_path.glob(".tmp-*"))

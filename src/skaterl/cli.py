@@ -224,7 +224,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("play", help="render an mp4 and an 8-frame strip of a policy")
     p.add_argument("policy", nargs="?", default=None, metavar="RUN_OR_POLICY",
                    help="run folder, policy folder or policy.onnx (default: shipped policy)")
-    p.add_argument("--speed", type=float, default=0.4)
+    p.add_argument("--speed", type=float, default=0.8, help="commanded deck speed, m/s")
     p.add_argument("--seconds", type=float, default=10.0)
     p.add_argument("--camera", default="follow", help="follow, side or track")
     p.add_argument("--width", type=int, default=640)
@@ -234,7 +234,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("view", help="watch a policy in mujoco.viewer (needs a display)")
     p.add_argument("policy", nargs="?", default=None, metavar="RUN_OR_POLICY")
-    p.add_argument("--speed", type=float, default=0.4)
+    p.add_argument("--speed", type=float, default=0.8, help="commanded deck speed, m/s")
     p.set_defaults(run=_view)
 
     p = sub.add_parser("export", help="write policy.onnx (+ .json sidecar, policy.npz)")

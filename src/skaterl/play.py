@@ -19,7 +19,7 @@ FPS = 25
 STRIP_FRAMES = 8
 
 
-def play(source, out_dir: Path, speed: float = 0.4, seconds: float = 10.0, width: int = 640,
+def play(source, out_dir: Path, speed: float = 0.8, seconds: float = 10.0, width: int = 640,
          height: int = 480, camera: str = "follow") -> dict:
     """`camera`: "follow" (tracks the robot from its right side) or a camera of the scene."""
     policy = deploy.load_any(source)
@@ -52,7 +52,7 @@ def play(source, out_dir: Path, speed: float = 0.4, seconds: float = 10.0, width
             "seconds": steps * policy.meta["ctrl_dt"], "falls": falls, "first_fall_s": first_fall}
 
 
-def view(source, speed: float = 0.4) -> None:
+def view(source, speed: float = 0.8) -> None:
     """Live `mujoco.viewer`; raises RuntimeError with the reason when there is no display."""
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise RuntimeError("no display here (DISPLAY and WAYLAND_DISPLAY are unset); use "

@@ -48,15 +48,26 @@ def save(directory: Path, iteration: int, tree, meta: dict, process_index: int =
         (tmp / "meta.json").write_text(json.dumps(
             {"format": FORMAT, "version": VERSION, "iteration": iteration, **meta,
              "paths": paths}, indent=1))
-    if final.exists():               # another process of this run made it first: add our files
+    try:
+        os.replace(tmp, final)
+    except OSError:                  # another process of this run made it first: add our files
+        if not final.is_dir():
+            raise
         for file in tmp.iterdir():
             os.replace(file, final / file.name)
         shutil.rmtree(tmp)
-    else:
-        os.replace(tmp, final)
     for old in sorted(p for p in directory.iterdir() if p.name.isdigit())[:-keep]:
         shutil.rmtree(old, ignore_errors=True)
     return final
+
+
+def _complete(path: Path) -> bool:
+    """meta.json and every process's arrays are there (processes add theirs one by one)."""
+    try:
+        meta = json.loads((path / "meta.json").read_text())
+    except (OSError, ValueError):
+        return False
+    return all((path / f"process_{i}.npz").is_file() for i in range(meta.get("num_processes", 1)))
 
 
 def latest(directory: Path) -> Path | None:
@@ -64,7 +75,7 @@ def latest(directory: Path) -> Path | None:
     directory = Path(directory)
     if not directory.is_dir():
         return None
-    done = [p for p in directory.iterdir() if p.name.isdigit() and (p / "meta.json").is_file()]
+    done = [p for p in directory.iterdir() if p.name.isdigit() and _complete(p)]
     return max(done, key=lambda p: int(p.name)) if done else None
 
 

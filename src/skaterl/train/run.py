@@ -99,6 +99,17 @@ class _StopRequest:
             signal.signal(s, handler)
 
 
+def _agree(*flags: bool) -> tuple[bool, ...]:
+    """Each flag true on any process, the same on all: every process must save and stop at
+    the same iteration (their clocks and signals differ; a process that leaves the loop early
+    would leave the others waiting in a collective)."""
+    if jax.process_count() == 1:
+        return flags
+    from jax.experimental import multihost_utils
+    every = multihost_utils.process_allgather(np.array(flags))
+    return tuple(bool(x) for x in np.any(every, axis=0))
+
+
 def _host(tree):
     """The first local device's copy of a pmapped (replicated) pytree, on the host."""
     return jax.tree.map(lambda x: np.asarray(x.addressable_data(0))[0], tree)
@@ -160,6 +171,20 @@ class RunResult:
     finished: bool            # False: stopped early (Ctrl-C, SIGTERM, stop_after)
 
 
+def _record_config_change(run_dir: Path, config, iteration: int):
+    """A resume with overrides (e.g. a longer `ppo.num_timesteps`) rewrites config.json, so the
+    next resume continues the extended run; what the run used before is kept beside it."""
+    path = run_dir / "config.json"
+    current = json.loads(json.dumps(config.to_dict()))
+    old = json.loads(path.read_text()) if path.is_file() else {}
+    if {k: v for k, v in old.items() if k not in ("versions", "git_commit")} == current:
+        return
+    if path.is_file():
+        path.replace(run_dir / f"config.until-{iteration:08d}.json")
+    path.write_text(json.dumps({**current, "versions": versions(), "git_commit": git_commit()},
+                               indent=1))
+
+
 def train(config, run_dir: Path | None = None, resume: bool = False, progress: bool = True,
           stop_after: int | None = None) -> RunResult:
     """Trains (or, with `resume`, continues) a run.
@@ -199,6 +224,8 @@ def train(config, run_dir: Path | None = None, resume: bool = False, progress: b
                                  process_index=jax.process_index())
         carry = algo.place(carry)
         iteration = saved["iteration"]
+        if lead:
+            _record_config_change(run_dir, config, iteration)
 
     logger = Logger(run_dir, lead)
     eval_env = tasks.make(config.task, config.env, backend=config.backend)
@@ -214,7 +241,8 @@ def train(config, run_dir: Path | None = None, resume: bool = False, progress: b
                    unit_scale=True, dynamic_ncols=True)
 
     def save(it):
-        ckpt.save(run_dir / "checkpoints", it, _local(carry), meta, jax.process_index(),
+        ckpt.save(run_dir / "checkpoints", it, _local(carry),
+                  {**meta, "num_processes": jax.process_count()}, jax.process_index(),
                   keep=config.run.keep_checkpoints)
 
     def run_eval(it, params):
@@ -258,8 +286,9 @@ def train(config, run_dir: Path | None = None, resume: bool = False, progress: b
                 finished = iteration == layout.iterations
                 stopping = stop.requested or (stop_after is not None
                                               and iteration - start_iteration >= stop_after)
-                if (finished or stopping
-                        or now - last_save >= config.run.checkpoint_every_s):
+                due = now - last_save >= config.run.checkpoint_every_s
+                stopping, due = _agree(stopping, due)
+                if finished or stopping or due:
                     save(iteration)
                     last_save = now
                 if stopping and not finished:
