@@ -10,6 +10,7 @@ import pytest
 
 from skaterl import sim
 from skaterl.sim import cpu as cpu_backend
+from skaterl.sim.mjx_backend import world_capacity
 from skaterl.specs import skateboard as board
 
 N_SUBSTEPS = 5
@@ -47,14 +48,14 @@ def _jitted(backend):
     return _JITTED[backend]
 
 
-def _rollout(backend, model, controls):
+def _rollout(backend, model, controls, params=None):
     key = model.key("home")
     qpos = jnp.tile(jnp.asarray(key.qpos), (N_WORLDS, 1))
     init, step = _jitted(backend)
-    state = init(qpos, jnp.zeros((N_WORLDS, model.nv)), jnp.asarray(controls[:, 0]))
+    state = init(qpos, jnp.zeros((N_WORLDS, model.nv)), jnp.asarray(controls[:, 0]), params)
     trajectory = []
     for k in range(controls.shape[1]):
-        state = step(state, jnp.asarray(controls[:, k]))
+        state = step(state, jnp.asarray(controls[:, k]), params)
         trajectory.append(jax.device_get(state))
     return trajectory
 
@@ -123,12 +124,65 @@ def test_cpu_and_mjx_agree_for_the_first_50_physics_steps(model, mjx_backend, cp
     assert moved.max() > 5e-3
 
 
-def test_warp_agrees_with_cpu_when_a_gpu_is_present(model, cpu_trajectory):
-    reason = sim.warp_unavailable_reason()
+def _warp_device():
+    """Where the warp backend is checked: on the GPU when there is one, otherwise on MuJoCo
+    Warp's CPU kernels (the same collision, constraint and solver code, run by LLVM)."""
+    if sim.warp_unavailable_reason() is None:
+        return None
+    reason = sim.warp_unavailable_reason("cpu")
     if reason is not None:
         pytest.skip(f"warp backend not checked: {reason}")
-    warp = sim.make_backend("warp", model, N_SUBSTEPS)
-    _assert_agree(model, cpu_trajectory, _rollout(warp, model, _controls(model)))
+    print(f"warp backend checked on its CPU kernels: {sim.warp_unavailable_reason()}")
+    return "cpu"
+
+
+@pytest.fixture(scope="module")
+def warp_backend(model):
+    return sim.make_backend("warp", model, N_SUBSTEPS, nworld=N_WORLDS, device=_warp_device())
+
+
+def _randomised_params(model):
+    """Per-world deck mass and floor friction, as domain randomisation hands them over."""
+    deck = model.body(board.DECK_BODY).id
+    mass = np.tile(model.body_mass, (N_WORLDS, 1)).astype(np.float32)
+    mass[:, deck] *= np.array([1.0, 1.5, 0.6], np.float32)
+    friction = np.tile(model.geom_friction, (N_WORLDS, 1, 1)).astype(np.float32)
+    friction[:, 0, 0] = [1.0, 0.5, 0.8]
+    return {"body_mass": jnp.asarray(mass), "geom_friction": jnp.asarray(friction)}
+
+
+def test_warp_agrees_with_cpu_for_the_first_50_physics_steps(model, warp_backend,
+                                                             cpu_trajectory):
+    _assert_agree(model, cpu_trajectory, _rollout(warp_backend, model, _controls(model)))
+
+
+def test_warp_takes_per_world_params_like_cpu(model, warp_backend):
+    params = _randomised_params(model)
+    cpu = _rollout(sim.make_backend("cpu", model, N_SUBSTEPS), model, _controls(model), params)
+    warp = _rollout(warp_backend, model, _controls(model), params)
+    _assert_agree(model, cpu, warp)
+    deck = model.joint("deck_free").qposadr[0]
+    assert len({round(float(x), 5) for x in warp[-1].measurements.qpos[:, deck + 2]}) > 1
+
+
+def test_warp_buffers_hold_every_contact_the_scene_can_make(model):
+    """Candidate pairs × the most points each collider writes: floor against 5 capsules (2),
+    2 feet and the deck (boxes, 8) and 4 wheels (spheres, 1); both feet against the deck
+    (box-box, 8): 54 contacts. Rows: 3 per condim-3 contact, 6 per condim-6 wheel contact,
+    plus 14 joint limits and 12 friction-loss rows: 200."""
+    assert world_capacity(model) == (54, 200)
+    data = mujoco.MjData(model)
+    data.qpos[:] = model.key("home").qpos
+    mujoco.mj_forward(model, data)
+    assert 0 < data.ncon <= 54 and data.nefc <= 200
+
+
+@pytest.mark.parametrize("sizes", ({"njmax": 20}, {"naconmax": 5}))
+def test_warp_flags_worlds_that_lose_constraints_to_small_buffers(model, sizes):
+    backend = sim.make_backend("warp", model, N_SUBSTEPS, nworld=N_WORLDS,
+                               device=_warp_device(), **sizes)
+    trajectory = _rollout(backend, model, _controls(model)[:, :1])
+    assert np.asarray(trajectory[0].diverged).all()
 
 
 @pytest.mark.parametrize("name", ("cpu", "mjx"))
@@ -209,6 +263,17 @@ def test_warp_without_a_gpu_is_a_clear_error(model):
     with pytest.raises(sim.BackendUnavailableError, match="backend 'warp' is unavailable: .*; "
                                                           "available here: cpu, mjx"):
         sim.make_backend("warp", model, N_SUBSTEPS)
+    with pytest.raises(sim.BackendUnavailableError, match="device 'tpu' is not one of"):
+        sim.make_backend("warp", model, N_SUBSTEPS, device="tpu")
+
+
+@pytest.mark.parametrize("bad", ({"nworld": 0}, {"njmax": -3}, {"naconmax": 2.5}))
+def test_warp_buffer_sizes_must_be_positive_integers(model, bad):
+    if sim.warp_unavailable_reason("cpu") is not None:
+        pytest.skip(sim.warp_unavailable_reason("cpu"))
+    name = next(iter(bad))
+    with pytest.raises(ValueError, match=f"{name} must be a positive integer"):
+        sim.make_backend("warp", model, N_SUBSTEPS, device=_warp_device(), **bad)
 
 
 @pytest.mark.parametrize("bad", (0, -1, 2.5))

@@ -207,3 +207,26 @@ def test_one_jitted_batched_step_runs_on_mjx_with_randomisation(name):
     assert state.obs.shape == (2, env.observation_size)
     assert np.all(np.isfinite(state.obs)) and np.all(np.isfinite(state.reward))
     assert not np.any(np.asarray(state.done))
+
+
+def test_skate_trains_on_warp_with_randomisation_and_auto_reset():
+    """The task under Brax's training wrappers on the warp backend (MuJoCo Warp's CPU kernels
+    when no GPU is here): randomised worlds fall under random actions and restart cleanly."""
+    from skaterl import sim
+    from skaterl.train import ppo as ppo_lib
+    device = None if sim.warp_unavailable_reason() is None else "cpu"
+    if sim.warp_unavailable_reason(device) is not None:
+        pytest.skip(f"warp backend not checked: {sim.warp_unavailable_reason(device)}")
+    n = 4
+    env = ppo_lib.wrap_for_training(
+        tasks.make("skate", backend="warp", device=device, **sim.batch_options("warp", n)))
+    state = jax.jit(env.reset)(jax.random.split(jax.random.PRNGKey(0), n))
+    step = jax.jit(env.step)
+    key, finished = jax.random.PRNGKey(1), 0.0
+    for _ in range(60):
+        key, k = jax.random.split(key)
+        state = step(state, jax.random.uniform(k, (n, 12), minval=-1.0, maxval=1.0))
+        finished += float(state.done.sum())
+        assert np.all(np.isfinite(state.obs)) and np.all(np.isfinite(state.reward))
+        assert not np.any(np.asarray(state.metrics["diverged"]))
+    assert finished >= 1

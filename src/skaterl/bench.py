@@ -90,7 +90,7 @@ def ceiling(model, batch, n_substeps, control_steps, nthread) -> Row:
 
 
 def backend_row(name, model, batch, n_substeps, control_steps, nthread) -> Row:
-    options = {"nthread": nthread} if name == "cpu" else {}
+    options = {"nthread": nthread} if name == "cpu" else sim.batch_options(name, batch)
     backend = sim.make_backend(name, model, n_substeps, **options)
     qpos0, ctrl0 = _start(model)
     qpos = jnp.tile(jnp.asarray(qpos0), (batch, 1))

@@ -25,7 +25,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from skaterl import bench, tasks
+from skaterl import bench, sim, tasks
 from skaterl.train import config as train_config
 from skaterl.train import ppo as ppo_lib
 
@@ -74,8 +74,9 @@ def run(task="skate", preset="cpu", iterations=3, overrides=(), out=None, log=pr
         train_config.apply_override(config, assignment)
     train_config.validate(config)
     n = config.ppo.num_envs
-    env = tasks.make(task, config.env, backend=config.backend)
     layout = ppo_lib.Layout.of(config.ppo, jax.device_count(), jax.local_device_count())
+    env = tasks.make(task, config.env, backend=config.backend,
+                     **sim.batch_options(config.backend, n // layout.num_devices))
     algo = ppo_lib.PPO(env, config.ppo, layout)
     steps = layout.steps_per_iteration
     rows = {}

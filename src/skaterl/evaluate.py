@@ -17,7 +17,7 @@ import jax.numpy as jnp
 import ml_collections
 import numpy as np
 
-from skaterl import metrics, tasks
+from skaterl import metrics, sim, tasks
 from skaterl.policy import Policy
 from skaterl.tasks import config as task_config
 
@@ -55,12 +55,12 @@ def run_batch(policy: Policy, speeds, episodes: int, seconds: float, conditions=
     """Per-step records (worlds, steps) for `episodes` worlds per speed, plus world 0 of each
     speed's actuator torques (steps, 12) for the plots."""
     config = eval_config(policy, seconds, conditions or {})
-    env = tasks.make(policy.meta["task"], config, backend=backend)
+    speeds = np.asarray(speeds, np.float32)
+    n = len(speeds) * episodes
+    env = tasks.make(policy.meta["task"], config, backend=backend, **sim.batch_options(backend, n))
     if env.observation_size != policy.observation_size:
         raise ValueError(f"policy expects {policy.observation_size} observations, task "
                          f"{env.name} gives {env.observation_size}")
-    speeds = np.asarray(speeds, np.float32)
-    n = len(speeds) * episodes
     command = jnp.zeros((n, 3)).at[:, 0].set(jnp.repeat(jnp.asarray(speeds), episodes))
     act = jax.vmap(lambda obs: policy.act(obs, jnp))
     torque_idx = np.array([env.model.sensor(f"{j.removesuffix('_joint')}_force").adr[0]

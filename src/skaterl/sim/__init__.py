@@ -32,12 +32,17 @@ def _has_nvidia_gpu() -> bool:
         return False
 
 
-def warp_unavailable_reason() -> str | None:
-    """Why the `warp` backend cannot run here, or None if it can."""
-    if importlib.util.find_spec("warp") is None or importlib.util.find_spec("mujoco_warp") is None:
-        return "MuJoCo Warp is not installed (pip install 'skaterl[gpu]')"
-    if not _has_nvidia_gpu():
-        return f"it needs an NVIDIA GPU and JAX sees only {sorted({d.platform for d in jax.devices()})}"
+def warp_unavailable_reason(device: str | None = None) -> str | None:
+    """Why the `warp` backend cannot run here (on `device`: None for the GPU, or "cpu" for
+    MuJoCo Warp's CPU kernels), or None if it can."""
+    if importlib.util.find_spec("warp") is None:
+        return "MuJoCo Warp needs warp-lang, which is not installed (pip install 'skaterl[gpu]')"
+    if device not in (None, "cpu"):
+        return f"device {device!r} is not one of None (the GPU) or 'cpu'"
+    if device is None and not _has_nvidia_gpu():
+        return (f"it needs an NVIDIA GPU and JAX sees only "
+                f"{sorted({d.platform for d in jax.devices()})} (device='cpu' runs MuJoCo "
+                "Warp's CPU kernels, slowly, to check the backend)")
     return None
 
 
@@ -45,16 +50,22 @@ def available_backends() -> tuple[str, ...]:
     return tuple(b for b in BACKENDS if b != "warp" or warp_unavailable_reason() is None)
 
 
+def batch_options(name: str, nworld: int) -> dict:
+    """`make_backend` options for batches of up to `nworld` worlds (warp sizes its buffers)."""
+    return {"nworld": int(nworld)} if name == "warp" else {}
+
+
 def make_backend(name: str, model: mujoco.MjModel, n_substeps: int, **options) -> Backend:
-    """`cpu` (C MuJoCo, options: nthread, world_models), `mjx` or `warp` (options: naconmax,
-    njmax for warp's per-batch buffers)."""
+    """`cpu` (C MuJoCo; options: nthread, world_models), `mjx`, or `warp` (options: nworld,
+    the largest batch stepped at once, which sizes its buffers; naconmax, njmax to override
+    them; device="cpu" for MuJoCo Warp's CPU kernels)."""
     if name not in BACKENDS:
         raise ValueError(f"unknown backend {name!r}; choose one of {', '.join(BACKENDS)}")
     if name == "cpu":
         from skaterl.sim.cpu import CpuBackend
         return CpuBackend(model, n_substeps, **options)
     if name == "warp":
-        reason = warp_unavailable_reason()
+        reason = warp_unavailable_reason(options.get("device"))
         if reason is not None:
             raise BackendUnavailableError(
                 f"backend 'warp' is unavailable: {reason}; available here: "
@@ -66,4 +77,4 @@ def make_backend(name: str, model: mujoco.MjModel, n_substeps: int, **options) -
 
 
 __all__ = ["BACKENDS", "Backend", "BackendUnavailableError", "Measurements", "SimState",
-           "available_backends", "make_backend", "warp_unavailable_reason"]
+           "available_backends", "batch_options", "make_backend", "warp_unavailable_reason"]

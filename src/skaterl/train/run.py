@@ -28,7 +28,7 @@ from pathlib import Path
 import jax
 import numpy as np
 
-from skaterl import tasks
+from skaterl import sim, tasks
 from skaterl.train import checkpoint as ckpt
 from skaterl.train import config as train_config
 from skaterl.train import ppo as ppo_lib
@@ -207,8 +207,9 @@ def train(config, run_dir: Path | None = None, resume: bool = False, progress: b
         (run_dir / "config.json").write_text(json.dumps(
             {**config.to_dict(), "versions": versions(), "git_commit": git_commit()}, indent=1))
 
-    env = tasks.make(config.task, config.env, backend=config.backend)
     layout = ppo_lib.Layout.of(config.ppo, jax.device_count(), jax.local_device_count())
+    env = tasks.make(config.task, config.env, backend=config.backend,
+                     **sim.batch_options(config.backend, config.ppo.num_envs // layout.num_devices))
     algo = ppo_lib.PPO(env, config.ppo, layout)
     key = jax.random.PRNGKey(config.seed)
     carry = algo.init(key, jax.process_index())
@@ -228,7 +229,8 @@ def train(config, run_dir: Path | None = None, resume: bool = False, progress: b
             _record_config_change(run_dir, config, iteration)
 
     logger = Logger(run_dir, lead)
-    eval_env = tasks.make(config.task, config.env, backend=config.backend)
+    eval_env = tasks.make(config.task, config.env, backend=config.backend,
+                          **sim.batch_options(config.backend, config.run.num_eval_envs))
     evaluate = jax.jit(lambda params, k: ppo_lib.evaluate(
         eval_env, algo.networks, params, config.run.num_eval_envs, config.run.eval_length, k))
     eval_key = jax.random.fold_in(key, 1)
