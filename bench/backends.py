@@ -12,7 +12,9 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--batch", type=int, nargs="+", default=[64, 256, 1024])
     parser.add_argument("--backends", nargs="+", default=None)
-    parser.add_argument("--steps", type=int, default=10, help="control steps timed per row")
+    parser.add_argument("--steps", type=int, default=10,
+                        help="control steps timed per row (at least: small batches time "
+                             "enough for 25,000 physics steps)")
     parser.add_argument("--out", default="bench/results.json")
     args = parser.parse_args()
     print(bench.HEADER)

@@ -13,8 +13,8 @@ BRAX_HUMANOID = pathlib.Path(__import__("brax").__file__).parent / "envs/assets/
 
 def test_backends_bench_writes_rows_and_ratios_for_the_skate_scene(tmp_path):
     out = tmp_path / "results.json"
-    result = bench.run(backends=("cpu",), batch_sizes=(4,), control_steps=2, out=out,
-                       log=lambda *_: None)
+    result = bench.run(backends=("cpu",), batch_sizes=(4,), control_steps=2,
+                       min_physics_steps=0, out=out, log=lambda *_: None)
     assert json.loads(out.read_text()) == json.loads(json.dumps(result))
     assert [(r["backend"], r["batch"]) for r in result["rows"]] == [("ceiling", 4), ("cpu", 4)]
     row = result["rows"][1]
@@ -24,8 +24,8 @@ def test_backends_bench_writes_rows_and_ratios_for_the_skate_scene(tmp_path):
 
 
 def test_backends_bench_takes_any_mjcf_file(tmp_path):
-    result = bench.run(backends=("cpu",), batch_sizes=(4,), control_steps=2, xml=BRAX_HUMANOID,
-                       log=lambda *_: None)
+    result = bench.run(backends=("cpu",), batch_sizes=(4,), control_steps=2,
+                       min_physics_steps=0, xml=BRAX_HUMANOID, log=lambda *_: None)
     assert result["scene"] == str(BRAX_HUMANOID)
     assert len(result["rows"]) == 2
 
@@ -48,3 +48,9 @@ def test_train_bench_splits_an_iteration_into_physics_and_the_rest(tmp_path):
     assert result["physics_inside_ppo_steps_per_s"] > result["env_steps_per_s"]["ppo"]
     assert 0 < result["ppo_over_physics_inside_ppo"] < 1
     assert "physics: the policy's states cost more" in shares
+
+
+def test_small_batches_are_timed_over_enough_physics_steps():
+    assert bench.timed_control_steps(64, 5, 10) == 79         # 25,280 physics steps
+    assert bench.timed_control_steps(1024, 5, 10) == 10       # 51,200 already
+    assert bench.timed_control_steps(4, 5, 2, min_physics_steps=0) == 2

@@ -28,6 +28,7 @@ from skaterl.models import scene
 
 
 REPEATS = 3     # each row reports the fastest of 3 timed runs
+MIN_PHYSICS_STEPS = 25_000   # per timed run: small batches step longer, so no run lasts ~10 ms
 
 
 @dataclasses.dataclass
@@ -120,7 +121,8 @@ def backend_row(name, model, batch, n_substeps, control_steps, nthread) -> Row:
 
 
 def run(scene_name="skate", backends=None, batch_sizes=(64, 256, 1024), n_substeps=5,
-        control_steps=10, nthread=None, out=None, log=print, xml=None) -> dict:
+        control_steps=10, nthread=None, out=None, log=print, xml=None,
+        min_physics_steps=MIN_PHYSICS_STEPS) -> dict:
     """The table for `scene_name` (the model the tasks step), or for the MJCF file `xml`."""
     backends = tuple(backends or sim.available_backends())
     for name in backends:
@@ -133,13 +135,16 @@ def run(scene_name="skate", backends=None, batch_sizes=(64, 256, 1024), n_subste
         model = scene.load(scene_name, visuals=False).model     # the model the tasks step
     rows = []
     for batch in batch_sizes:
-        rows.append(ceiling(model, batch, n_substeps, control_steps, nthread))
+        steps = timed_control_steps(batch, n_substeps, control_steps, min_physics_steps)
+        rows.append(ceiling(model, batch, n_substeps, steps, nthread))
         log(_format_row(rows[-1]))
         for name in backends:
-            rows.append(backend_row(name, model, batch, n_substeps, control_steps, nthread))
+            rows.append(backend_row(name, model, batch, n_substeps, steps, nthread))
             log(_format_row(rows[-1]))
     result = {
-        "scene": scene_name, "n_substeps": n_substeps, "control_steps": control_steps,
+        "scene": scene_name, "n_substeps": n_substeps,
+        "control_steps": {b: timed_control_steps(b, n_substeps, control_steps, min_physics_steps)
+                          for b in batch_sizes},
         "nthread": nthread, "machine": _machine(),
         "rows": [dataclasses.asdict(r) for r in rows], "ratios": _ratios(rows),
     }
@@ -148,6 +153,13 @@ def run(scene_name="skate", backends=None, batch_sizes=(64, 256, 1024), n_subste
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(result, indent=2))
     return result
+
+
+def timed_control_steps(batch: int, n_substeps: int, control_steps: int,
+                        min_physics_steps: int = MIN_PHYSICS_STEPS) -> int:
+    """Control steps per timed run at `batch`: at least `control_steps`, and enough for
+    `min_physics_steps` physics steps (every row of one batch size times the same work)."""
+    return max(control_steps, -(-min_physics_steps // (batch * n_substeps)))
 
 
 def _ratios(rows):

@@ -177,7 +177,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backends", nargs="+", choices=BACKENDS, default=None,
                    help="default: every backend available here")
     p.add_argument("--batch", type=int, nargs="+", default=[64, 256, 1024])
-    p.add_argument("--steps", type=int, default=10, help="control steps timed per row")
+    p.add_argument("--steps", type=int, default=10,
+                   help="control steps timed per row (at least: small batches time enough "
+                        "for 25,000 physics steps)")
     p.add_argument("--threads", type=int, default=None, help="cpu threads (default: all cores)")
     p.add_argument("--xml", default=None, metavar="MJCF",
                    help="bench this MJCF file instead of a scene (e.g. Brax's humanoid.xml)")
