@@ -161,6 +161,43 @@ def test_two_simulated_devices_share_one_run(tmp_path):
     _replicas_agree(path / "process_0.npz", meta, 2)
 
 
+_WARP_ON_CPU_TRAINING = """
+import sys
+from skaterl import sim, train
+from skaterl.tasks import base
+
+make = sim.make_backend
+seen = []
+def on_cpu_kernels(name, model, n_substeps, **options):
+    seen.append(options.get("nworld"))
+    return make(name, model, n_substeps, device="cpu", **options)
+base.sim.make_backend = on_cpu_kernels
+
+config = train.make_config("skate", "smoke")
+config.backend = "warp"
+config.run.runs_dir, config.run.name, config.run.eval_every = sys.argv[1], "warp", 2
+config.ppo.num_timesteps = 160
+result = train.train(config, progress=False)
+print("nworld", seen, "finished", result.finished)
+"""
+
+
+def test_warp_trains_on_two_simulated_devices(tmp_path):
+    """PPO over pmap on warp (MuJoCo Warp's CPU kernels): each device's buffers are sized
+    for its share of the worlds (8 envs / 2 devices) and the eval batch (4)."""
+    from skaterl import sim
+    if sim.warp_unavailable_reason("cpu") is not None:
+        pytest.skip(f"warp backend not checked: {sim.warp_unavailable_reason('cpu')}")
+    proc = subprocess.run([sys.executable, "-c", _WARP_ON_CPU_TRAINING, str(tmp_path)],
+                          env={**os.environ,
+                               "XLA_FLAGS": "--xla_force_host_platform_device_count=2"},
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "nworld [4, 4] finished True" in proc.stdout
+    _, arrays = _arrays(tmp_path / "warp")
+    assert all(np.all(np.isfinite(a)) for a in arrays.values() if a.dtype.kind == "f")
+
+
 def test_two_local_processes_train_together_through_jax_distributed(tmp_path):
     with socket.socket() as s:
         s.bind(("localhost", 0))
