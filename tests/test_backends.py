@@ -12,9 +12,10 @@ from skaterl import sim
 from skaterl.sim import cpu as cpu_backend
 from skaterl.sim.mjx_backend import world_capacity
 from skaterl.specs import skateboard as board
+from skaterl.tasks import config as task_config
 
-N_SUBSTEPS = 5
-N_CONTROL_STEPS = 10          # 50 physics steps
+N_SUBSTEPS = task_config.n_substeps(task_config.base_config())   # the tasks' control step: 4
+N_CONTROL_STEPS = 10          # 40 physics steps
 N_WORLDS = 3
 
 _S = mujoco.mjtSensor
@@ -85,15 +86,15 @@ def cpu_trajectory(model):
 
 
 def _assert_agree(model, reference, other):
-    """Positions agree to 2 cm / 0.02 rad at every step of the 50, velocities to 0.15 (m/s,
+    """Positions agree to 2 cm / 0.02 rad at every step of the 40, velocities to 0.15 (m/s,
     rad/s) RMS, foot support forces to 20 % of body weight on average.
 
     Why these: MJX runs float32 with its own collision code (boxes as convex polytopes, a
     different contact-point set on the feet) and solver; measured here the gap grows to
-    about 1 cm by step 50, the same in float64, and does not shrink with pyramidal cones or
-    without friction loss. The feet are statically indeterminate supports, so forces and
-    impulsive velocities differ more than the motion does. Real mistakes are larger: 4
-    instead of 5 substeps gives 5 cm, another control sequence 13 cm, reversed actuator
+    about 1 cm by step 50 (4 ms steps), the same in float64, and does not shrink with
+    pyramidal cones or without friction loss. The feet are statically indeterminate supports,
+    so forces and impulsive velocities differ more than the motion does. Real mistakes are
+    larger (at 4 ms steps): 4 instead of 5 substeps gave 5 cm, another control sequence 13 cm, reversed actuator
     order 1.6 m after 50 steps. Wheel angles count as rolled distance (rad × radius).
     """
     positions = _sensor_columns(model, _POSITION_SENSORS)
@@ -115,7 +116,7 @@ def _assert_agree(model, reference, other):
     assert np.mean(support_errors) < 0.2 * weight
 
 
-def test_cpu_and_mjx_agree_for_the_first_50_physics_steps(model, mjx_backend, cpu_trajectory):
+def test_cpu_and_mjx_agree_for_the_first_40_physics_steps(model, mjx_backend, cpu_trajectory):
     mjx_trajectory = _rollout(mjx_backend, model, _controls(model))
     _assert_agree(model, cpu_trajectory, mjx_trajectory)
     # The wobble moves the robot: the comparison is not of two resting states.
@@ -142,16 +143,21 @@ def warp_backend(model):
 
 
 def _randomised_params(model):
-    """Per-world deck mass and floor friction, as domain randomisation hands them over."""
+    """Per-world deck mass, floor friction and wheel friction loss (rolling resistance), as
+    domain randomisation hands them over."""
     deck = model.body(board.DECK_BODY).id
     mass = np.tile(model.body_mass, (N_WORLDS, 1)).astype(np.float32)
     mass[:, deck] *= np.array([1.0, 1.5, 0.6], np.float32)
     friction = np.tile(model.geom_friction, (N_WORLDS, 1, 1)).astype(np.float32)
     friction[:, 0, 0] = [1.0, 0.5, 0.8]
-    return {"body_mass": jnp.asarray(mass), "geom_friction": jnp.asarray(friction)}
+    frictionloss = np.tile(model.dof_frictionloss, (N_WORLDS, 1)).astype(np.float32)
+    wheels = [model.joint(f"{w}_wheel_spin").dofadr[0] for w in board.WHEELS]
+    frictionloss[:, wheels] *= np.array([[1.0], [1.6], [0.8]], np.float32)
+    return {"body_mass": jnp.asarray(mass), "geom_friction": jnp.asarray(friction),
+            "dof_frictionloss": jnp.asarray(frictionloss)}
 
 
-def test_warp_agrees_with_cpu_for_the_first_50_physics_steps(model, warp_backend,
+def test_warp_agrees_with_cpu_for_the_first_40_physics_steps(model, warp_backend,
                                                              cpu_trajectory):
     _assert_agree(model, cpu_trajectory, _rollout(warp_backend, model, _controls(model)))
 
@@ -166,15 +172,15 @@ def test_warp_takes_per_world_params_like_cpu(model, warp_backend):
 
 
 def test_warp_buffers_hold_every_contact_the_scene_can_make(model):
-    """Candidate pairs × the most points each collider writes: floor against 5 capsules (2),
-    2 feet and the deck (boxes, 8) and 4 wheels (spheres, 1); both feet against the deck
-    (box-box, 8): 54 contacts. Rows: 3 per condim-3 contact, 6 per condim-6 wheel contact,
-    plus 14 joint limits and 12 friction-loss rows: 200."""
-    assert world_capacity(model) == (54, 200)
+    """Candidate pairs × the most points each collider writes: floor against 2 feet and the
+    deck (boxes, 8) and 4 wheels (spheres, 1); both feet against the deck (box-box, 8): 44
+    contacts. Rows: 3 per (condim-3) contact, plus 14 joint limits and 16 friction-loss rows
+    (12 leg joints, 4 wheel hinges): 162."""
+    assert world_capacity(model) == (44, 162)
     data = mujoco.MjData(model)
     data.qpos[:] = model.key("home").qpos
     mujoco.mj_forward(model, data)
-    assert 0 < data.ncon <= 54 and data.nefc <= 200
+    assert 0 < data.ncon <= 44 and data.nefc <= 162
 
 
 @pytest.mark.parametrize("sizes", ({"njmax": 20}, {"naconmax": 5}))

@@ -49,6 +49,41 @@ def test_robot_stands_5_s_under_the_default_pose_servos(scene_name):
         assert not _touching(model, data, "right_foot", "floor")
 
 
+def test_exploring_policy_runs_30_s_at_the_control_step_without_instability():
+    """±0.3 rad of noise on every servo target each 20 ms control step (fixed seed), restarting
+    from `home` when the base drops below 0.7 m, as the tasks end an episode: no NaN, no MuJoCo
+    warning, and no velocity past what the scene before the 5 ms step reached (135 rad/s)."""
+    model = scene.load("skate", visuals=False).model
+    data = mujoco.MjData(model)
+    home = model.key("home").id
+    mujoco.mj_resetDataKeyframe(model, data, home)
+    n_substeps = round(0.02 / model.opt.timestep)
+    assert n_substeps == 4
+    base = model.body("base_link").id
+    rng = np.random.default_rng(0)
+    peak, falls = 0.0, 0
+    for _ in range(1500):
+        data.ctrl[:] = model.key_ctrl[home] + rng.uniform(-0.3, 0.3, model.nu)
+        for _ in range(n_substeps):
+            mujoco.mj_step(model, data)
+        assert np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))
+        peak = max(peak, np.abs(data.qvel).max())
+        if data.xpos[base][2] < 0.7:
+            falls += 1
+            mujoco.mj_resetDataKeyframe(model, data, home)
+    assert falls > 10                              # it explored: many episodes, many falls
+    assert all(w.number == 0 for w in data.warning)
+    assert peak < 200.0
+
+
+def test_only_the_soles_wheels_and_deck_collide(skate_scene):
+    model = skate_scene.model
+    colliding = {model.geom(g).name for g in range(model.ngeom)
+                 if model.geom_contype[g] or model.geom_conaffinity[g]}
+    wheels = {f"{w}_wheel" for w in board.WHEELS}
+    assert colliding == {"floor", "left_foot", "right_foot", board.DECK_GEOM} | wheels
+
+
 def test_board_does_not_creep_away_under_the_standing_robot(skate_scene):
     model = skate_scene.model
     data = scene.home_data(skate_scene)

@@ -1,8 +1,9 @@
 """REEM-C as an `mujoco.MjSpec`, built from primitives and `skaterl.specs.reemc`.
 
 Body frames equal PAL's link frames; every hinge turns about its body's local +z. Collision:
-foot soles, thigh, shank and pelvis boxes (lower body only, as in the walking paper); the rest
-is visual. `weld_upper_body` turns the full 30-DoF robot into the paper's 12-DoF one.
+the foot soles only. Thigh, shank and pelvis never reach the floor before a task ends the
+episode (base below 0.7 m or tilted past 1 rad), and their floor pairs cost every step; the
+rest is visual. `weld_upper_body` turns the full 30-DoF robot into the paper's 12-DoF one.
 """
 
 from __future__ import annotations
@@ -77,11 +78,7 @@ def _add_link_visuals(body, link: reemc.Link, children: list[reemc.Link]):
 def _add_leg_collision(body, link: reemc.Link):
     side = "left" if "_left_" in link.name else "right"
     index = int(link.name.split("_")[2])
-    if index in (3, 4):   # thigh, shank
-        _collision(body, f"{side}_{'thigh' if index == 3 else 'shank'}",
-                   type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=(reemc.LEG_CAPSULE_RADIUS, 0, 0),
-                   fromto=reemc.leg_capsule_fromto(side))
-    elif index == 6:
+    if index == 6:
         _collision(body, f"{side}_foot", contype=DECK_TOP_BIT, friction=reemc.FOOT_FRICTION,
                    type=mujoco.mjtGeom.mjGEOM_BOX, size=reemc.FOOT_BOX_HALF,
                    pos=reemc.foot_box_pos(side))
@@ -114,9 +111,6 @@ def add_reemc(parent_body, spec: mujoco.MjSpec) -> mujoco.MjsBody:
         if link.joint is None:
             body.add_freejoint(name="floating_base")
             body.add_site(name=reemc.IMU_SITE, size=(0.01, 0, 0), group=4)
-            _collision(body, "pelvis", type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-                       size=(reemc.PELVIS_CAPSULE_RADIUS, 0, 0),
-                       fromto=reemc.pelvis_capsule_fromto())
         else:
             joint = link.joint
             servo = reemc.servo_for(joint.name)

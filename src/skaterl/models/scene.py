@@ -5,8 +5,9 @@
     board  the skateboard alone
 
 Robot variants: `legs` (the paper's: 12 actuated leg joints, upper body welded) and `full`
-(all 30 joints, each with a position servo). Physics: 4 ms steps, implicit-fast integration,
-Newton solver with elliptic friction cones.
+(all 30 joints, each with a position servo). Physics: 5 ms steps (4 per 20 ms control step),
+implicit-fast integration, Newton solver (6 iterations, tolerance 1e-4) with elliptic friction
+cones, islands off. What each choice buys is measured in issue 13 and `bench/models/`.
 """
 
 from __future__ import annotations
@@ -24,9 +25,13 @@ from skaterl.specs import skateboard as board
 
 SCENES = ("stand", "skate", "board")
 ROBOT_VARIANTS = ("legs", "full")
-SIM_DT = 0.004                      # s; 5 physics steps per 50 Hz control step
-SOLVER_ITERATIONS = 6
+# s; 4 physics steps per 50 Hz control step. The one source of the tasks' `sim_dt`. 5 ms keeps
+# 30 s of an exploring policy (±0.3 rad servo noise) stable and the board's lean-to-steer,
+# coasting and recentring within their tests; it is 25 % fewer steps than 4 ms.
+SIM_DT = 0.005
+SOLVER_ITERATIONS = 6               # 4 lets the wheel spin spike under an exploring policy
 LS_ITERATIONS = 8
+SOLVER_TOLERANCE = 1e-4             # stop early once converged; trajectories move < 1e-3
 
 STAND = kinematics.Stance(pelvis_height=0.80, left_sole_xy=(0.0, 0.085),
                           right_sole_xy=(0.0, -0.085))
@@ -92,9 +97,8 @@ def _add_sensors(spec: mujoco.MjSpec, with_robot: bool, with_board: bool):
 
     if with_robot:
         imu = reemc.IMU_SITE
+        # No accelerometer: it makes every step run mj_rnePostConstraint, and nothing reads it.
         spec.add_sensor(name="imu_gyro", type=S.mjSENS_GYRO, objtype=O.mjOBJ_SITE, objname=imu)
-        spec.add_sensor(name="imu_accelerometer", type=S.mjSENS_ACCELEROMETER,
-                        objtype=O.mjOBJ_SITE, objname=imu)
         spec.add_sensor(name="imu_velocimeter", type=S.mjSENS_VELOCIMETER, objtype=O.mjOBJ_SITE,
                         objname=imu)
         frame_sensors(imu)
@@ -158,6 +162,11 @@ def build_spec(scene: str = "skate", robot: str = "legs") -> mujoco.MjSpec:
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC     # fewer rows than pyramidal: ~20% faster
     spec.option.iterations = SOLVER_ITERATIONS
     spec.option.ls_iterations = LS_ITERATIONS
+    spec.option.tolerance = SOLVER_TOLERANCE
+    # One skater on one board is one island: splitting the constraints per island costs more
+    # than it saves (CG, pyramidal cones, noslip, a sparse Jacobian or no warm start cost
+    # more or change the physics; see issue 13).
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
     spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET   # NaN stays visible
     _add_floor_and_lights(spec)
     with_robot = scene != "board"
@@ -173,8 +182,8 @@ def build_spec(scene: str = "skate", robot: str = "legs") -> mujoco.MjSpec:
         key_qpos += [0.0, 0.0, stance.pelvis_height, 1.0, 0.0, 0.0, 0.0]
         key_qpos += [pose[n] for n in joints]
         key_ctrl = [pose[n] for n in joints]
-        root.add_camera(name="track", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
-                        pos=(0.4, -3.2, 0.35), xyaxes=(1, 0.12, 0, 0, 0.05, 1))
+        root.add_camera(name="track", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,   # behind-left
+                        pos=(-2.2, 1.85, 0.45), xyaxes=(-0.64, -0.77, 0, 0.22, -0.18, 0.96))
     if scene != "stand":
         if with_robot:
             fx = stance.right_sole_xy[0] + reemc.FOOT_BOX_POS[2]

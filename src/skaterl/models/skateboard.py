@@ -89,14 +89,19 @@ def add_skateboard(parent_body, spec: mujoco.MjSpec, pos=(0.0, 0.0, None),
             i_spin = params.wheel_mass * r * r / 2
             i_tilt = params.wheel_mass * (3 * r * r + w * w) / 12
             wheel.fullinertia = (i_tilt, i_spin, i_tilt, 0.0, 0.0, 0.0)
+            # Rolling resistance as friction loss on the spin hinge (a constant braking torque,
+            # calibrated at the ridden load; see `SkateboardSpec.ridden_load`): one constraint
+            # row per wheel instead of the three extra rows of condim-6 rolling friction.
             wheel.add_joint(name=f"{name}_wheel_spin", type=mujoco.mjtJoint.mjJNT_HINGE,
-                            axis=(0, 1, 0), damping=params.bearing_damping)
+                            axis=(0, 1, 0), damping=params.bearing_damping,
+                            frictionloss=params.wheel_frictionloss)
             # Contact shape: a sphere of the wheel radius, i.e. a fully crowned wheel. It
             # touches the floor at one point (a cylinder makes two), which keeps the contact
             # count and MJX's collision cost low; the spin hinge stops it rolling sideways.
+            # condim 3: sliding friction only (the hinge carries the rolling resistance).
             wheel.add_geom(name=f"{name}_wheel", type=mujoco.mjtGeom.mjGEOM_SPHERE,
-                           size=(r, 0, 0), contype=0, conaffinity=FLOOR_BIT, condim=6, group=3, density=0,
-                           friction=(params.wheel_friction, 0.001, params.rolling_friction),
+                           size=(r, 0, 0), contype=0, conaffinity=FLOOR_BIT, condim=3, group=3,
+                           density=0, friction=(params.wheel_friction, 0.0, 0.0),
                            rgba=(0.8, 0.3, 0.3, 0.4))
             wheel.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=(r, w / 2, 0),
                            quat=(math.sqrt(0.5), math.sqrt(0.5), 0, 0), contype=0,

@@ -20,7 +20,7 @@ import mujoco
 from flax import struct
 
 RANDOMISABLE_FIELDS = ("geom_friction", "body_mass", "body_inertia", "jnt_stiffness",
-                       "dof_damping", "actuator_gainprm", "actuator_biasprm")
+                       "dof_damping", "dof_frictionloss", "actuator_gainprm", "actuator_biasprm")
 Params = dict[str, jax.Array]
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+GRAVITY = 9.81   # m/s²
 
 @dataclasses.dataclass(frozen=True)
 class SkateboardSpec:
@@ -36,7 +37,15 @@ class SkateboardSpec:
     wheel_width: float = 0.032           # m
     wheel_mass: float = 0.12             # kg
     wheel_friction: float = 0.9          # sliding μ, urethane on concrete
-    rolling_resistance: float = 0.008    # dimensionless c_rr; MuJoCo's rolling μ = c_rr · r
+    # Rolling resistance c_rr (force / normal load). 0.008: urethane on smooth concrete, inside
+    # the 0.005–0.02 of urethane wheels (estimate; Engineering ToolBox's rolling-resistance
+    # table gives 0.002–0.015 for hard wheels and tyres on smooth paving).
+    rolling_resistance: float = 0.008
+    # Load the wheel friction loss is calibrated at (kg): REEM-C (75.6 kg) + this board. MuJoCo
+    # has no cheap load-proportional rolling resistance (condim-6 rolling friction stays in its
+    # soft, viscous regime and hardly grows with load), so the board resists like a ridden
+    # board whatever it carries: c_rr·g when ridden, ≈ 29× that when bare (issue 13).
+    ridden_load: float = 78.4
     bearing_damping: float = 2e-5        # N·m·s/rad
 
     @property
@@ -44,9 +53,10 @@ class SkateboardSpec:
         return math.radians(self.pivot_angle_deg)
 
     @property
-    def rolling_friction(self) -> float:
-        """MuJoCo rolling friction coefficient (m): torque = μ_roll · normal force."""
-        return self.rolling_resistance * self.wheel_radius
+    def wheel_frictionloss(self) -> float:
+        """Friction loss of each wheel hinge (N·m): c_rr · (ridden_load · g / 4) · wheel radius,
+        the rolling-resistance torque of a wheel carrying a quarter of the ridden load."""
+        return self.rolling_resistance * self.ridden_load * GRAVITY / 4 * self.wheel_radius
 
     @property
     def axle_below_deck_centre(self) -> float:

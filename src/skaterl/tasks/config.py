@@ -11,6 +11,7 @@ import math
 
 import ml_collections
 
+from skaterl.models import scene
 from skaterl.tasks import randomize
 
 WALKING_REWARD_SCALES = {
@@ -37,7 +38,7 @@ WALKING_REWARD_SCALES = {
 def base_config() -> ml_collections.ConfigDict:
     return ml_collections.ConfigDict({
         "ctrl_dt": 0.02,             # s, 50 Hz control (Barkour)
-        "sim_dt": 0.004,             # s, 5 physics steps per control step (Barkour)
+        "sim_dt": scene.SIM_DT,      # s, 4 physics steps per control step (models/scene.py)
         "episode_length": 1000,      # control steps = 20 s (Barkour)
         "action_scale": 0.3,         # rad per unit action around the default pose (Barkour)
         "gait": {"double_support": 0.35, "single_support": 0.75,   # s (walking paper)
@@ -84,7 +85,7 @@ def base_config() -> ml_collections.ConfigDict:
             "friction": {"enabled": True,
                          "ground": (0.5, 1.2),             # μ floor and soles (Playground 0.4–1.0)
                          "grip_tape": (1.0, 2.0),          # μ deck top (HUSKY ×0.8–2.0 of deck)
-                         "wheel_rolling_scale": (0.8, 1.6)},   # × c_rr (HUSKY)
+                         "wheel_rolling_scale": (0.8, 1.6)},   # × wheel friction loss (HUSKY)
             "robot_masses": {"enabled": True, "scale": (0.9, 1.1)},      # per link (Playground)
             "board_mass": {"enabled": True, "scale": (0.8, 1.2)},        # (choice: deck/wheel sets)
             "truck_stiffness": {"enabled": True, "scale": (0.5, 1.5)},   # (choice: bushing hardness)

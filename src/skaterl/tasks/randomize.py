@@ -4,6 +4,8 @@ Each switch in `config.domain_randomization` adds fields to the overrides; the b
 them to that world only (see `skaterl.sim.base.RANDOMISABLE_FIELDS`). MuJoCo mixes the sliding
 friction of two geoms by taking the larger, so the ground μ is written to the floor and the
 soles alike (foot–floor contact then has exactly that μ), and the grip-tape μ to the deck top.
+Wheel rolling resistance is the friction loss of the wheel hinges (`models/skateboard.py`), so
+`wheel_rolling_scale` scales `dof_frictionloss` of those four dofs.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ class ModelIndex:
     floor_geom: int
     sole_geoms: np.ndarray
     deck_geom: int | None
-    wheel_geoms: np.ndarray
+    wheel_dofs: np.ndarray
     robot_bodies: np.ndarray
     board_bodies: np.ndarray
     truck_joints: np.ndarray
@@ -48,13 +50,17 @@ class ModelIndex:
             except KeyError:
                 return None
 
+        def dof(joint_name):
+            joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint_name)
+            return None if joint < 0 else int(model.jnt_dofadr[joint])
+
         soles = [geom(f"{side}_foot") for side in ("left", "right")]
-        wheels = [geom(f"{name}_wheel") for name in board.WHEELS]
+        wheels = [dof(f"{name}_wheel_spin") for name in board.WHEELS]
         trucks = [model.joint(f"{t}_truck_pivot").id for t in board.TRUCKS
                   if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{t}_truck_pivot") >= 0]
         return cls(floor_geom=geom("floor"), sole_geoms=np.array([g for g in soles if g is not None]),
                    deck_geom=geom(board.DECK_GEOM),
-                   wheel_geoms=np.array([g for g in wheels if g is not None], int),
+                   wheel_dofs=np.array([d for d in wheels if d is not None], int),
                    robot_bodies=body_ids(reemc.BASE_LINK.name),
                    board_bodies=body_ids(board.DECK_BODY), truck_joints=np.array(trucks, int))
 
@@ -76,10 +82,11 @@ def sample_params(model: mujoco.MjModel, index: ModelIndex, config, rng: jax.Arr
         if index.deck_geom is not None:
             friction = friction.at[index.deck_geom, 0].set(
                 _uniform(next(keys), config.friction.grip_tape))
-        if index.wheel_geoms.size:
-            scale = _uniform(next(keys), config.friction.wheel_rolling_scale)
-            friction = friction.at[index.wheel_geoms, 2].multiply(scale)
         params["geom_friction"] = friction
+        if index.wheel_dofs.size:
+            scale = _uniform(next(keys), config.friction.wheel_rolling_scale)
+            params["dof_frictionloss"] = jnp.asarray(model.dof_frictionloss).at[
+                index.wheel_dofs].multiply(scale)
     mass_scale = jnp.ones(model.nbody)
     if config.robot_masses.enabled:
         mass_scale = mass_scale.at[index.robot_bodies].set(
