@@ -18,9 +18,27 @@ def test_backends_bench_writes_rows_and_ratios_for_the_skate_scene(tmp_path):
     assert json.loads(out.read_text()) == json.loads(json.dumps(result))
     assert [(r["backend"], r["batch"]) for r in result["rows"]] == [("ceiling", 4), ("cpu", 4)]
     row = result["rows"][1]
-    assert row["physics_steps_per_s"] == pytest.approx(5 * row["control_steps_per_s"])
+    assert row["physics_steps_per_s"] == pytest.approx(4 * row["control_steps_per_s"])  # 20 ms
     assert result["ratios"][0]["cpu_over_ceiling"] > 0
     assert "cpu_over_mjx" not in result["ratios"][0]
+
+
+def test_backends_bench_times_a_baseline_model_beside_the_scene_per_20_ms_control_step():
+    """The frozen pre-issue-13 model (4 ms steps: 5 per control step) beside today's (5 ms: 4)."""
+    before = pathlib.Path(__file__).parents[1] / "bench/models/skate_before_issue13.xml"
+    result = bench.run(backends=("cpu",), batch_sizes=(4,), control_steps=2,
+                       min_physics_steps=0, baseline=before, log=lambda *_: None)
+    assert [(r["model"], r["backend"]) for r in result["rows"]] == [
+        ("scene", "ceiling"), ("baseline", "ceiling"), ("scene", "cpu"), ("baseline", "cpu")]
+    assert (result["n_substeps"], result["baseline_n_substeps"]) == (4, 5)
+    rows = {(r["model"], r["backend"]): r for r in result["rows"]}
+    base = rows[("baseline", "cpu")]
+    assert base["physics_steps_per_s"] == pytest.approx(5 * base["control_steps_per_s"])
+    ratio = result["ratios"][0]["cpu_over_baseline"]
+    assert ratio == pytest.approx(rows[("scene", "cpu")]["control_steps_per_s"]
+                                  / base["control_steps_per_s"])
+    assert "baseline: cpu_over_baseline" not in bench.format_table(result)
+    assert f"cpu_over_baseline = {ratio:.2f}" in bench.format_table(result)
 
 
 def test_backends_bench_takes_any_mjcf_file(tmp_path):

@@ -5,7 +5,11 @@ same model, controls held for `n_substeps` like a control step), then each backe
 jitted, vmapped control step run inside `lax.scan` (as PPO's unroll runs it), both with the
 solver started cold at each control step, fastest of 3 timed runs. Reported:
 physics steps/s, control steps/s, the first-call compile time of one control step, and the
-ratios cpu/mjx and cpu/ceiling, all from the same run.
+ratios cpu/mjx and cpu/ceiling, all from the same run. A control step is 20 ms of simulated
+time on every model (`n_substeps` = 0.02 s / the model's timestep), so control steps/s compare
+models with different timesteps. With `baseline` (an MJCF file, e.g. the frozen
+`bench/models/skate_before_issue13.xml`), each batch size also times that model, row by row
+beside the scene, and reports scene / baseline control steps/s for each backend.
 """
 
 from __future__ import annotations
@@ -29,6 +33,8 @@ from skaterl.models import scene
 
 REPEATS = 3     # each row reports the fastest of 3 timed runs
 MIN_PHYSICS_STEPS = 25_000   # per timed run: small batches step longer, so no run lasts ~10 ms
+CTRL_DT = 0.02               # s, the tasks' control step
+BASELINE = "baseline"
 
 
 @dataclasses.dataclass
@@ -38,6 +44,13 @@ class Row:
     physics_steps_per_s: float
     control_steps_per_s: float
     compile_s: float | None
+    model: str = "scene"         # "scene" (the model benched) or "baseline"
+
+
+def control_substeps(model: mujoco.MjModel) -> int:
+    """Physics steps per 20 ms control step of `model` (the nearest whole number, at least 1:
+    7 for Brax's humanoid at 3 ms)."""
+    return max(1, round(CTRL_DT / model.opt.timestep))
 
 
 def _start(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
@@ -120,10 +133,11 @@ def backend_row(name, model, batch, n_substeps, control_steps, nthread) -> Row:
                batch * control_steps / elapsed, compile_s)
 
 
-def run(scene_name="skate", backends=None, batch_sizes=(64, 256, 1024), n_substeps=5,
+def run(scene_name="skate", backends=None, batch_sizes=(64, 256, 1024), n_substeps=None,
         control_steps=10, nthread=None, out=None, log=print, xml=None,
-        min_physics_steps=MIN_PHYSICS_STEPS) -> dict:
-    """The table for `scene_name` (the model the tasks step), or for the MJCF file `xml`."""
+        min_physics_steps=MIN_PHYSICS_STEPS, baseline=None) -> dict:
+    """The table for `scene_name` (the model the tasks step), or for the MJCF file `xml`;
+    `n_substeps` defaults to a 20 ms control step; `baseline` adds that MJCF file's rows."""
     backends = tuple(backends or sim.available_backends())
     for name in backends:
         if name not in sim.BACKENDS:
@@ -133,18 +147,28 @@ def run(scene_name="skate", backends=None, batch_sizes=(64, 256, 1024), n_subste
         model, scene_name = load_xml(xml), str(xml)
     else:
         model = scene.load(scene_name, visuals=False).model     # the model the tasks step
+    models = {"scene": model}
+    if baseline is not None:
+        models[BASELINE] = load_xml(baseline)
+    substeps = {k: n_substeps or control_substeps(m) for k, m in models.items()}
     rows = []
     for batch in batch_sizes:
-        steps = timed_control_steps(batch, n_substeps, control_steps, min_physics_steps)
-        rows.append(ceiling(model, batch, n_substeps, steps, nthread))
-        log(_format_row(rows[-1]))
-        for name in backends:
-            rows.append(backend_row(name, model, batch, n_substeps, steps, nthread))
-            log(_format_row(rows[-1]))
+        # Both models time the same simulated seconds: the baseline's steps follow the scene's.
+        steps = timed_control_steps(batch, substeps["scene"], control_steps, min_physics_steps)
+        for name in ("ceiling", *backends):
+            for which, m in models.items():
+                if name == "ceiling":
+                    row = ceiling(m, batch, substeps[which], steps, nthread)
+                else:
+                    row = backend_row(name, m, batch, substeps[which], steps, nthread)
+                rows.append(dataclasses.replace(row, model=which))
+                log(_format_row(rows[-1]))
     result = {
-        "scene": scene_name, "n_substeps": n_substeps,
-        "control_steps": {b: timed_control_steps(b, n_substeps, control_steps, min_physics_steps)
-                          for b in batch_sizes},
+        "scene": scene_name, "n_substeps": substeps["scene"],
+        "baseline": None if baseline is None else str(baseline),
+        "baseline_n_substeps": substeps.get(BASELINE),
+        "control_steps": {b: timed_control_steps(b, substeps["scene"], control_steps,
+                                                 min_physics_steps) for b in batch_sizes},
         "nthread": nthread, "machine": _machine(),
         "rows": [dataclasses.asdict(r) for r in rows], "ratios": _ratios(rows),
     }
@@ -163,7 +187,8 @@ def timed_control_steps(batch: int, n_substeps: int, control_steps: int,
 
 
 def _ratios(rows):
-    by = {(r.backend, r.batch): r.physics_steps_per_s for r in rows}
+    by = {(r.backend, r.batch): r.physics_steps_per_s for r in rows if r.model == "scene"}
+    control = {(r.model, r.backend, r.batch): r.control_steps_per_s for r in rows}
     ratios = []
     for batch in sorted({r.batch for r in rows}):
         entry = {"batch": batch}
@@ -172,6 +197,9 @@ def _ratios(rows):
             for other in ("mjx", "warp"):
                 if (other, batch) in by:
                     entry[f"cpu_over_{other}"] = by[("cpu", batch)] / by[(other, batch)]
+        for (which, backend, b), value in control.items():
+            if which == BASELINE and b == batch:
+                entry[f"{backend}_over_baseline"] = control[("scene", backend, b)] / value
         ratios.append(entry)
     return ratios
 
@@ -184,11 +212,12 @@ def _machine():
 
 def _format_row(r: Row) -> str:
     compile_s = "" if r.compile_s is None else f"{r.compile_s:8.1f}"
-    return (f"{r.backend:>8} {r.batch:>6} {r.physics_steps_per_s:>14,.0f} "
+    return (f"{r.model:>8} {r.backend:>8} {r.batch:>6} {r.physics_steps_per_s:>14,.0f} "
             f"{r.control_steps_per_s:>14,.0f} {compile_s:>9}")
 
 
-HEADER = f"{'backend':>8} {'batch':>6} {'physics/s':>14} {'control/s':>14} {'compile s':>9}"
+HEADER = (f"{'model':>8} {'backend':>8} {'batch':>6} {'physics/s':>14} {'control/s':>14} "
+          f"{'compile s':>9}")
 
 
 def format_table(result: dict) -> str:
