@@ -3,26 +3,86 @@
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import pathlib
 import sys
 
-import skaterl  # noqa: F401  (sets up headless rendering before mujoco loads)
+import skaterl
+from skaterl.tasks import TASKS
+
+# The parser must not import MuJoCo, JAX or Brax (`--help` in well under a second), so it names
+# these here; tests/test_cli.py checks them against skaterl.models.scene.SCENES,
+# skaterl.sim.BACKENDS and skaterl.train.PRESETS.
+SCENES = ("stand", "skate", "board")
+BACKENDS = ("cpu", "mjx", "warp")
+PRESETS = ("paper", "cpu", "smoke")
+SPEEDS = [0.2, 0.4, 0.6, 0.8, 1.0]
+
+
+def _number(cast, low: float, *, above: bool = False, unit: str = ""):
+    """An argparse type: `cast(text)`, finite and ≥ `low` (> `low` with `above`)."""
+    kind = "an integer" if cast is int else "a number"
+    bound = f"{'>' if above else '≥'} {low:g}{unit}" if math.isfinite(low) else "finite"
+
+    def parse(text: str):
+        try:
+            value = cast(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {kind} (allowed: {bound})") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{text} is not allowed: must be a finite number")
+        if value < low or (above and value == low):
+            raise argparse.ArgumentTypeError(f"{text} is not allowed: must be {bound}")
+        return value
+    parse.__name__ = "integer" if cast is int else "number"
+    return parse
+
+
+class _Parser(argparse.ArgumentParser):
+    """Argument errors in one line (the value and what is allowed), then exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+COUNT = _number(int, 1)                        # episodes, batch sizes, iterations, pixels …
+INDEX = _number(int, 0)                        # seeds, process ids
+POSITIVE = _number(float, 0, above=True)
+SECONDS = _number(float, 0, above=True, unit=" s")
+SPEED = _number(float, -math.inf)           # finite; each policy's own range is checked too
+FACTOR = _number(float, 0, above=True, unit=" (× nominal)")
+
+
+def _check_policy_args(policy, speeds=(), seconds=None) -> None:
+    """Speeds in the policy's trained command range, episodes at least one control step."""
+    from skaterl.play import check_command
+    for speed in speeds:
+        check_command(policy.meta, speed)
+    check_command(policy.meta, None, seconds)
 
 
 def _demo(args) -> int:
-    from skaterl import demo, render
+    from skaterl import render
     print("skaterl: REEM-C on a skateboard (right foot on the deck, left foot on the ground)")
     try:
-        path = demo.render_scene(pathlib.Path(args.out) / "skate_scene.png")
-        print(f"wrote {path}")
+        render.gl_backend()                  # before mujoco loads
+        picture = True
     except render.RenderError as err:
         print(f"skipped the picture: {err}")
+        picture = False
+        _import_mujoco_without_gl()
+    from skaterl import demo
+    if picture:
+        print(f"wrote {demo.render_scene(pathlib.Path(args.out) / 'skate_scene.png')}")
     report = demo.stand_on_board(args.seconds)
     print("\n".join(report.lines()))
     return 0 if report.stood else 1
 
 
 def _render_scene(args) -> int:
+    from skaterl import render
+    render.gl_backend()
     from skaterl import demo
     print(f"wrote {demo.render_scene(args.out, args.scene, args.camera, args.width, args.height)}")
     return 0
@@ -61,6 +121,9 @@ def _export_mjcf(args) -> int:
 
 
 def _train(args) -> int:
+    if args.process_id is not None and args.process_id >= (args.num_processes or 1):
+        raise ValueError(f"argument --process-id: {args.process_id} is not allowed: must be < "
+                         f"--num-processes ({args.num_processes or 1})")
     from skaterl import train
     if args.resume:
         config = train.load_run_config(args.resume)
@@ -96,6 +159,7 @@ def _eval(args) -> int:
 
     from skaterl import evaluate, metrics, plots, policy
     pol = policy.load(args.policy, task=args.task)
+    _check_policy_args(pol, args.speeds, args.seconds)
     out = Path(args.out) if args.out else (
         Path(args.policy) / "eval" if args.policy and Path(args.policy, "config.json").is_file()
         else Path("out/eval"))
@@ -111,7 +175,7 @@ def _eval(args) -> int:
 def _play(args) -> int:
     from skaterl import play
     result = play.play(args.policy, args.out, args.speed, args.seconds, args.width, args.height,
-                       args.camera)
+                       args.camera, progress=not args.no_progress)
     falls = (f", {result['falls']} fall(s), the first after {result['first_fall_s']:.1f} s"
              if result["falls"] else ", no fall")
     print(f"wrote {result['video']} ({result['seconds']:.1f} s{falls}) and {result['strip']}")
@@ -140,9 +204,11 @@ def _deploy_sim(args) -> int:
     from pathlib import Path
 
     from skaterl import deploy, metrics
-    result = deploy.deploy_sim(args.policy, tuple(args.speeds), args.seconds, args.sim_dt)
+    _check_policy_args(deploy.load_any(args.policy), args.speeds, args.seconds)
+    result = deploy.deploy_sim(args.policy, tuple(args.speeds), args.seconds, args.sim_dt,
+                               args.episodes, args.seed)
     print(f"plain MuJoCo, physics {1 / args.sim_dt:.0f} Hz, control "
-          f"{1 / result['ctrl_dt']:.0f} Hz, one {args.seconds:.0f} s episode per speed")
+          f"{1 / result['ctrl_dt']:.0f} Hz, {args.episodes} × {args.seconds:.0f} s per speed")
     print(metrics.format_table(result["task"], result["rows"]))
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
@@ -152,47 +218,43 @@ def _deploy_sim(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from skaterl.models import scene
-    from skaterl.sim import BACKENDS
-
-    parser = argparse.ArgumentParser(prog="skaterl", description=__doc__)
+    parser = _Parser(prog="skaterl", description=__doc__)
     parser.add_argument("--version", action="version", version=skaterl.__version__)
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("demo", help="render the skate scene and stand on the board, measured")
-    p.add_argument("--seconds", type=float, default=5.0)
+    p.add_argument("--seconds", type=SECONDS, default=5.0)
     p.add_argument("--out", default="out", help="folder for the picture")
     p.set_defaults(run=_demo)
 
     p = sub.add_parser("render-scene", help="write a PNG of a scene (headless)")
-    p.add_argument("--scene", default="skate", choices=scene.SCENES)
-    p.add_argument("--camera", default="side")
-    p.add_argument("--width", type=int, default=960)
-    p.add_argument("--height", type=int, default=720)
+    p.add_argument("--scene", default="skate", choices=SCENES)
+    p.add_argument("--camera", default=None,
+                   help="track (from behind-left; the default with a robot) or side")
+    p.add_argument("--width", type=COUNT, default=960)
+    p.add_argument("--height", type=COUNT, default=720)
     p.add_argument("--out", default="out/scene.png")
     p.set_defaults(run=_render_scene)
 
     p = sub.add_parser("bench", help="physics throughput of each backend vs the rollout ceiling")
-    p.add_argument("--scene", default="skate", choices=scene.SCENES[:2])
+    p.add_argument("--scene", default="skate", choices=SCENES[:2])
     p.add_argument("--backends", nargs="+", choices=BACKENDS, default=None,
                    help="default: every backend available here")
-    p.add_argument("--batch", type=int, nargs="+", default=[64, 256, 1024])
-    p.add_argument("--steps", type=int, default=10,
+    p.add_argument("--batch", type=COUNT, nargs="+", default=[64, 256, 1024])
+    p.add_argument("--steps", type=COUNT, default=10,
                    help="control steps timed per row (at least: small batches time enough "
                         "for 25,000 physics steps)")
-    p.add_argument("--threads", type=int, default=None, help="cpu threads (default: all cores)")
+    p.add_argument("--threads", type=COUNT, default=None, help="cpu threads (default: all cores)")
     p.add_argument("--xml", default=None, metavar="MJCF",
                    help="bench this MJCF file instead of a scene (e.g. Brax's humanoid.xml)")
     p.add_argument("--out", default="bench/results.json")
     p.set_defaults(run=_bench)
 
-    from skaterl.tasks import TASKS
-    from skaterl.train import PRESETS
     p = sub.add_parser("train", help="train a policy with PPO (presets: paper, cpu, smoke)")
     p.add_argument("--task", default="skate", choices=TASKS)
     p.add_argument("--preset", default="cpu", choices=PRESETS)
     p.add_argument("--backend", choices=BACKENDS, default=None, help="default: the preset's")
-    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--seed", type=INDEX, default=None)
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override any config key, e.g. --set ppo.learning_rate=1e-4")
     p.add_argument("--runs-dir", default=None, help="parent folder of run folders (run.runs_dir)")
@@ -200,43 +262,49 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", default=None, metavar="RUN", help="continue the run in RUN")
     p.add_argument("--coordinator", default=None, metavar="HOST:PORT",
                    help="multi-host: address of process 0 (jax.distributed)")
-    p.add_argument("--num-processes", type=int, default=None)
-    p.add_argument("--process-id", type=int, default=None)
+    p.add_argument("--num-processes", type=COUNT, default=None)
+    p.add_argument("--process-id", type=INDEX, default=None, help="0 … num-processes − 1")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (log only)")
     p.set_defaults(run=_train)
 
-    speeds = [0.2, 0.4, 0.6, 0.8, 1.0]
     p = sub.add_parser("eval", help="metrics over a grid of commanded speeds, plots")
     p.add_argument("policy", nargs="?", default=None, metavar="RUN_OR_POLICY",
                    help="run folder or policy folder (default: the shipped policy)")
     p.add_argument("--task", default="skate", choices=TASKS, help="for the shipped policy")
-    p.add_argument("--speeds", type=float, nargs="+", default=speeds)
-    p.add_argument("--episodes", type=int, default=64, help="per speed")
-    p.add_argument("--seconds", type=float, default=20.0)
+    p.add_argument("--speeds", type=SPEED, nargs="+", default=SPEEDS,
+                   help="m/s, within the policy's command range")
+    p.add_argument("--episodes", type=COUNT, default=64, help="per speed")
+    p.add_argument("--seconds", type=SECONDS, default=20.0)
     p.add_argument("--backend", choices=BACKENDS, default="cpu")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--friction", type=float, default=None, help="ground μ")
-    p.add_argument("--grip", type=float, default=None, help="grip-tape μ")
-    p.add_argument("--board-mass", type=float, default=None, help="× board mass")
-    p.add_argument("--truck-stiffness", type=float, default=None, help="× truck stiffness")
-    p.add_argument("--shove", type=float, default=None, help="m/s shoves every 5–10 s")
+    p.add_argument("--seed", type=INDEX, default=0)
+    p.add_argument("--friction", type=POSITIVE, default=None, help="ground μ")
+    p.add_argument("--grip", type=POSITIVE, default=None, help="grip-tape μ")
+    p.add_argument("--board-mass", type=FACTOR, default=None, help="× board mass")
+    p.add_argument("--truck-stiffness", type=FACTOR, default=None, help="× truck stiffness")
+    p.add_argument("--shove", type=_number(float, 0, unit=" m/s"), default=None,
+                   help="m/s shoves every 5–10 s")
     p.add_argument("--out", default=None, help="default: RUN/eval or out/eval")
     p.set_defaults(run=_eval)
 
     p = sub.add_parser("play", help="render an mp4 and an 8-frame strip of a policy")
     p.add_argument("policy", nargs="?", default=None, metavar="RUN_OR_POLICY",
                    help="run folder, policy folder or policy.onnx (default: shipped policy)")
-    p.add_argument("--speed", type=float, default=0.8, help="commanded deck speed, m/s")
-    p.add_argument("--seconds", type=float, default=10.0)
-    p.add_argument("--camera", default="follow", help="follow, side or track")
-    p.add_argument("--width", type=int, default=640)
-    p.add_argument("--height", type=int, default=480)
-    p.add_argument("--out", default="out/play")
+    p.add_argument("--speed", type=SPEED, default=0.8,
+                   help="commanded deck speed, m/s, within the policy's command range")
+    p.add_argument("--seconds", type=SECONDS, default=10.0)
+    p.add_argument("--camera", default="follow",
+                   help="follow (behind-left, tracking), follow-side (tracking from the "
+                        "right), or the scene's side or track")
+    p.add_argument("--width", type=COUNT, default=640)
+    p.add_argument("--height", type=COUNT, default=480)
+    p.add_argument("--out", default="out/play",
+                   help="folder; an existing video is kept and the new one gets a -2, -3 … name")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(run=_play)
 
     p = sub.add_parser("view", help="watch a policy in mujoco.viewer (needs a display)")
     p.add_argument("policy", nargs="?", default=None, metavar="RUN_OR_POLICY")
-    p.add_argument("--speed", type=float, default=0.8, help="commanded deck speed, m/s")
+    p.add_argument("--speed", type=SPEED, default=0.8, help="commanded deck speed, m/s")
     p.set_defaults(run=_view)
 
     p = sub.add_parser("export", help="write policy.onnx (+ .json sidecar, policy.npz)")
@@ -246,16 +314,20 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("deploy-sim", help="run a policy.onnx in plain MuJoCo (no JAX)")
     p.add_argument("policy", metavar="POLICY", help="policy.onnx (or a policy folder)")
-    p.add_argument("--speeds", type=float, nargs="+", default=speeds)
-    p.add_argument("--seconds", type=float, default=20.0)
-    p.add_argument("--sim-dt", type=float, default=0.001, help="physics step (s)")
+    p.add_argument("--speeds", type=SPEED, nargs="+", default=SPEEDS)
+    p.add_argument("--seconds", type=SECONDS, default=20.0)
+    p.add_argument("--sim-dt", type=SECONDS, default=0.001,
+                   help="physics step (s), dividing the control step")
+    p.add_argument("--episodes", type=COUNT, default=1,
+                   help="per speed; more than one start from seeded joint noise and phase")
+    p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default=None, help="metrics JSON")
     p.set_defaults(run=_deploy_sim)
 
     p = sub.add_parser("bench-train", help="PPO env steps/s vs physics alone, with a profile")
     p.add_argument("--task", default="skate", choices=TASKS)
     p.add_argument("--preset", default="cpu", choices=PRESETS)
-    p.add_argument("--iterations", type=int, default=3, help="PPO iterations timed")
+    p.add_argument("--iterations", type=COUNT, default=3, help="PPO iterations timed")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--out", default="bench/train_throughput.json")
     p.set_defaults(run=_bench_train)
@@ -269,10 +341,32 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        if args.run not in (_play, _render_scene, _demo, _view):
+            _import_mujoco_without_gl()
         return args.run(args)
     except (ValueError, RuntimeError, OSError) as err:
-        print(f"skaterl {args.command}: error: {err}", file=sys.stderr)
+        print(f"skaterl {args.command}: error: {_one_line(err)}", file=sys.stderr)
         return 2
+
+
+def _import_mujoco_without_gl() -> None:
+    """A command that does not render loads no OpenGL: MuJoCo is imported with MUJOCO_GL=disable
+    (then the user's value is put back), so a missing or broken GL library cannot stop it."""
+    if "mujoco" in sys.modules:
+        return
+    user = os.environ.get("MUJOCO_GL")
+    os.environ["MUJOCO_GL"] = "disable"
+    try:
+        import mujoco  # noqa: F401
+    finally:
+        if user is None:
+            del os.environ["MUJOCO_GL"]
+        else:
+            os.environ["MUJOCO_GL"] = user
+
+
+def _one_line(err: Exception) -> str:
+    return " ".join(str(err).split())
 
 
 if __name__ == "__main__":

@@ -97,11 +97,13 @@ def stand_on_board(seconds: float = 5.0) -> StandReport:
         max_leg_torque_nm=torque_max, stood=height_end > 0.7 and tilt_max < 30)
 
 
-def render_scene(path: str | pathlib.Path, scene_name: str = "skate", camera: str = "side",
+def render_scene(path: str | pathlib.Path, scene_name: str = "skate", camera: str | None = None,
                  width: int = 960, height: int = 720) -> pathlib.Path:
-    """Writes a PNG of a scene at its home keyframe."""
+    """Writes a PNG of a scene at its home keyframe; `camera` (default: `track`, from
+    behind-left, where the scene has a robot; else `side`)."""
     sc = scene.load(scene_name)
     cameras = [sc.model.camera(i).name for i in range(sc.model.ncam)]
+    camera = camera or ("track" if "track" in cameras else "side")
     if camera not in cameras:
         raise ValueError(f"unknown camera {camera!r} for scene {scene_name!r}; choose one of "
                          f"{', '.join(cameras)}")

@@ -1,7 +1,7 @@
-"""`skaterl play`: an mp4 of a policy skating (or walking) at a chosen speed, filmed by the
-camera that follows the robot, and a strip of 8 frames as one PNG (like the paper's
-Fig. 2). Runs in plain MuJoCo at the policy's training physics step, headless; after a fall
-the next episode starts and filming goes on.
+"""`skaterl play`: an mp4 of a policy skating (or walking) at a chosen speed, filmed by a camera
+that follows the robot from behind-left (both feet and the board in view), and a strip of 8
+frames as one PNG (like the paper's Fig. 2). Runs in plain MuJoCo at the policy's training
+physics step, headless; after a fall the next episode starts and filming goes on.
 `skaterl view`: the same run in `mujoco.viewer` where a display exists."""
 
 from __future__ import annotations
@@ -10,46 +10,93 @@ import os
 import time
 from pathlib import Path
 
-import imageio.v3 as iio
-import numpy as np
-
-from skaterl import deploy, render
+from skaterl import render
 
 FPS = 25
 STRIP_FRAMES = 8
 
 
+def free_stem(out_dir: Path, stem: str, suffixes=(".mp4", "_strip.png")) -> str:
+    """`stem`, or `stem-2`, `stem-3` … : the first whose files do not exist yet in `out_dir`."""
+    n, name = 1, stem
+    while any((out_dir / f"{name}{s}").exists() for s in suffixes):
+        n += 1
+        name = f"{stem}-{n}"
+    return name
+
+
 def play(source, out_dir: Path, speed: float = 0.8, seconds: float = 10.0, width: int = 640,
-         height: int = 480, camera: str = "follow") -> dict:
-    """`camera`: "follow" (tracks the robot from its right side) or a camera of the scene."""
+         height: int = 480, camera: str = "follow", progress: bool = True) -> dict:
+    """`camera`: "follow" (tracks the robot from behind-left), "follow-side" (from its right)
+    or a camera of the scene. Never overwrites: a taken name gets a `-2`, `-3` … suffix."""
+    import numpy as np
+
+    render.gl_backend()                      # fail in one line before simulating anything
+    from skaterl import deploy
     policy = deploy.load_any(source)
+    check_command(policy.meta, speed, seconds)
     runner = deploy.Runner(policy, sim_dt=policy.meta["sim_dt"], command=(speed, 0.0, 0.0))
-    cameras = ["follow"] + [runner.model.camera(i).name for i in range(runner.model.ncam)]
+    cameras = list(render.CAMERA_VIEWS) + [runner.model.camera(i).name
+                                           for i in range(runner.model.ncam)]
     if camera not in cameras:
         raise ValueError(f"unknown camera {camera!r}; choose one of {', '.join(cameras)}")
-    if camera == "follow":
-        camera = render.follow_camera(runner.model)
+    view = camera if camera in render.CAMERA_VIEWS else None
+    if view:
+        camera = render.follow_camera(runner.model, view)
+        render.aim(camera, runner.data, view, smoothing=1.0)
     renderer = render.make_renderer(runner.model, width, height)
-    every = max(1, round(1.0 / (FPS * policy.meta["ctrl_dt"])))
-    frames = [render.render_frame(renderer, runner.data, camera)]
+    ctrl_dt = policy.meta["ctrl_dt"]
+    every = max(1, round(1.0 / (FPS * ctrl_dt)))
+    steps = int(round(seconds / ctrl_dt))
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=steps // every + 1, unit="frame", desc="rendering", leave=False)
+
+    def film():
+        if view:
+            render.aim(camera, runner.data, view)
+        frames.append(render.render_frame(renderer, runner.data, camera))
+        if bar is not None:
+            bar.update()
+
+    frames = []
     falls, first_fall = 0, None
-    steps = int(round(seconds / policy.meta["ctrl_dt"]))
-    for k in range(1, steps + 1):
-        if runner.step()["done"]:              # keep filming: start the next episode
-            falls += 1
-            first_fall = first_fall or k * policy.meta["ctrl_dt"]
-            runner.reset()
-        if k % every == 0:
-            frames.append(render.render_frame(renderer, runner.data, camera))
+    try:
+        film()
+        for k in range(1, steps + 1):
+            if runner.step()["done"]:              # keep filming: start the next episode
+                falls += 1
+                first_fall = first_fall or k * ctrl_dt
+                runner.reset()
+            if k % every == 0:
+                film()
+    finally:
+        if bar is not None:
+            bar.close()
+        renderer.close()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    video = out_dir / f"{policy.meta['task']}_{speed:.1f}mps.mp4"
-    iio.imwrite(video, np.stack(frames), fps=FPS, codec="libx264", macro_block_size=8)
+    stem = free_stem(out_dir, f"{policy.meta['task']}_{speed:.1f}mps")
+    video = out_dir / f"{stem}.mp4"
+    render.write_mp4(video, np.stack(frames), FPS)
     picks = np.linspace(0, len(frames) - 1, STRIP_FRAMES).round().astype(int)
-    strip = render.write_png(out_dir / f"{policy.meta['task']}_{speed:.1f}mps_strip.png",
+    strip = render.write_png(out_dir / f"{stem}_strip.png",
                              np.concatenate([frames[i][::2, ::2] for i in picks], axis=1))
     return {"video": str(video), "strip": str(strip), "frames": len(frames),
-            "seconds": steps * policy.meta["ctrl_dt"], "falls": falls, "first_fall_s": first_fall}
+            "seconds": steps * ctrl_dt, "falls": falls, "first_fall_s": first_fall}
+
+
+def check_command(meta: dict, speed: float | None = None, seconds: float | None = None) -> None:
+    """ValueError (one line) for a speed outside the policy's trained command range or an
+    episode shorter than one control step."""
+    low, high = meta["command"]["lin_vel_x"]
+    if speed is not None and not low <= speed <= high:
+        raise ValueError(f"speed {speed} m/s is outside the {meta['task']} policy's command "
+                         f"range: {low}…{high} m/s")
+    if seconds is not None and seconds < meta["ctrl_dt"]:
+        raise ValueError(f"{seconds} s is shorter than one control step "
+                         f"({meta['ctrl_dt']} s)")
 
 
 def view(source, speed: float = 0.8) -> None:
@@ -58,7 +105,10 @@ def view(source, speed: float = 0.8) -> None:
         raise RuntimeError("no display here (DISPLAY and WAYLAND_DISPLAY are unset); use "
                            "`skaterl play` to render a video instead")
     import mujoco.viewer
+
+    from skaterl import deploy
     policy = deploy.load_any(source)
+    check_command(policy.meta, speed)
     runner = deploy.Runner(policy, sim_dt=policy.meta["sim_dt"], command=(speed, 0.0, 0.0))
     with mujoco.viewer.launch_passive(runner.model, runner.data) as viewer:
         while viewer.is_running():

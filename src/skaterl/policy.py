@@ -139,11 +139,14 @@ def _steps_per_iteration(config) -> int:
 def load_file(path: Path) -> Policy:
     """A saved policy: its folder, or its policy.npz / policy.json."""
     path = Path(path)
+    if not path.is_dir() and path.name not in ("policy.json", "policy.npz"):
+        raise PolicyError(f"{path} is not a policy: give a run folder, a policy folder, its "
+                          "policy.json or policy.npz, or a policy.onnx")
     directory = path if path.is_dir() else path.parent
     try:
         meta = json.loads((directory / "policy.json").read_text())
     except FileNotFoundError:
-        raise PolicyError(f"{directory} holds no policy.json") from None
+        raise PolicyError(f"{path} is not a policy: {directory} holds no policy.json") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as e:
         raise PolicyError(f"{directory / 'policy.json'} is corrupt: {e}") from None
     if meta.pop("format", None) != FORMAT or meta.pop("version", None) != VERSION:

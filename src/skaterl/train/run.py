@@ -155,9 +155,42 @@ class Logger:
             self._handler.close()
 
 
+class _Pace:
+    """Training speed from the iterations' own time: the first iteration of a call and the first
+    evaluation (both compile) are left out, and evaluations are timed apart from training, so
+    neither counts as training time. The ETA adds the evaluations still to come."""
+
+    def __init__(self, steps_per_iteration: int):
+        self.steps_per_iteration = steps_per_iteration
+        self.iterations = self.evaluations = 0
+        self.train_s = self.eval_s = 0.0
+        self.compiled = self.eval_compiled = False
+
+    def iteration_took(self, seconds: float):
+        if self.compiled:
+            self.iterations, self.train_s = self.iterations + 1, self.train_s + seconds
+        self.compiled = True
+
+    def evaluation_took(self, seconds: float):
+        if self.eval_compiled:
+            self.evaluations, self.eval_s = self.evaluations + 1, self.eval_s + seconds
+        self.eval_compiled = True
+
+    def rate(self) -> float | None:
+        """Env steps per second of training, None until an iteration has been timed."""
+        return self.iterations * self.steps_per_iteration / self.train_s if self.train_s else None
+
+    def eta(self, iterations_left: int, evaluations_left: int) -> float | None:
+        if not self.train_s:
+            return None
+        per_eval = self.eval_s / self.evaluations if self.evaluations else 0.0
+        return iterations_left * self.train_s / self.iterations + evaluations_left * per_eval
+
+
 def _progress_line(it, iterations, steps, total, rate, eta, m, keys):
-    parts = [f"iter {it}/{iterations}", f"steps {steps:,}/{total:,}", f"{rate:,.0f} steps/s",
-             f"ETA {datetime.timedelta(seconds=int(eta))}",
+    parts = [f"iter {it}/{iterations}", f"steps {steps:,}/{total:,}",
+             f"{rate:,.0f} steps/s" if rate is not None else "compiling",
+             f"ETA {datetime.timedelta(seconds=int(eta))}" if eta is not None else "ETA –",
              f"ep_reward {m['train/episode_reward']:.3f}",
              f"ep_len {m['train/episode_length']:.0f}"]
     parts += [f"{k} {m[f'train/{k}']:.3f}" for k in keys if f"train/{k}" in m]
@@ -248,20 +281,24 @@ def train(config, run_dir: Path | None = None, resume: bool = False, progress: b
                   keep=config.run.keep_checkpoints)
 
     def run_eval(it, params):
+        started = time.monotonic()
         m = {k: float(v) for k, v in jax.device_get(
             evaluate(params, jax.random.fold_in(eval_key, it))).items()}
+        pace.evaluation_took(time.monotonic() - started)
         logger.write({"iteration": it, "env_steps": it * layout.steps_per_iteration, **m})
         logger.log.info("eval at iter %d: " + " | ".join(f"{k} {v:.3f}" for k, v in m.items()
                                                           if k.count("/") == 1), it)
         return m
 
     start_iteration, last_save, t0 = iteration, time.monotonic(), time.monotonic()
-    timed_from = None
+    pace = _Pace(layout.steps_per_iteration)
     try:
         with _StopRequest() as stop:
             while iteration < layout.iterations:
+                started = time.monotonic()
                 carry_next, metrics = algo.iteration(carry)
                 m = {k: float(v) for k, v in _host(metrics).items()}
+                pace.iteration_took(time.monotonic() - started)
                 if not m.pop("finite"):
                     raise TrainingDiverged(
                         f"non-finite loss or parameters at iteration {iteration + 1}; the run "
@@ -269,11 +306,10 @@ def train(config, run_dir: Path | None = None, resume: bool = False, progress: b
                         "is kept (try a lower ppo.learning_rate or ppo.max_grad_norm)")
                 carry, iteration = carry_next, iteration + 1
                 now = time.monotonic()
-                if timed_from is None:            # the first iteration includes compiling
-                    timed_from, t_timed, rate = iteration, now, 0.0
-                else:
-                    rate = (iteration - timed_from) * layout.steps_per_iteration / (now - t_timed)
-                eta = (layout.iterations - iteration) * layout.steps_per_iteration / rate if rate else 0
+                every = config.run.eval_every
+                evals_left = (layout.iterations // every - iteration // every
+                              + bool(layout.iterations % every)) if every else 0
+                rate, eta = pace.rate(), pace.eta(layout.iterations - iteration, evals_left)
                 steps = iteration * layout.steps_per_iteration
                 logger.write({"iteration": iteration, "env_steps": steps,
                               "wall_s": now - t0, "steps_per_s": rate, **m})
@@ -282,7 +318,6 @@ def train(config, run_dir: Path | None = None, resume: bool = False, progress: b
                 if bar is not None:
                     bar.update(layout.steps_per_iteration)
                     bar.set_postfix_str(line.split(" | ", 4)[-1], refresh=False)
-                every = config.run.eval_every
                 if lead and every and iteration % every == 0:
                     run_eval(iteration, _host((carry.train.normalizer, carry.train.params.policy)))
                 finished = iteration == layout.iterations
