@@ -1,4 +1,5 @@
-import skaterl  # noqa: F401  (first: picks the headless GL backend before mujoco loads)
+"""Shared fixtures: scenes and one smoke training run, built once per session. Rendering picks
+its OpenGL backend itself when a test first renders (skaterl.render.gl_backend)."""
 
 import math
 
