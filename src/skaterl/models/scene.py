@@ -183,7 +183,7 @@ def build_spec(scene: str = "skate", robot: str = "legs") -> mujoco.MjSpec:
         key_qpos += [pose[n] for n in joints]
         key_ctrl = [pose[n] for n in joints]
         root.add_camera(name="track", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,   # behind-left
-                        pos=(-2.2, 1.85, 0.45), xyaxes=(-0.64, -0.77, 0, 0.22, -0.18, 0.96))
+                        pos=(-2.6, 2.2, 0.5), xyaxes=(-0.64, -0.77, 0, 0.17, -0.14, 0.98))
     if scene != "stand":
         if with_robot:
             fx = stance.right_sole_xy[0] + reemc.FOOT_BOX_POS[2]
