@@ -1,6 +1,6 @@
-"""The tasks under the ecosystem's stock training clients: Brax's own `ppo.train` (its wrappers
-and evaluator) and MuJoCo Playground's `wrapper.wrap_for_brax_training`, a few tiny iterations
-each on the cpu backend."""
+"""The tasks under the ecosystem's stock clients, on the cpu backend: Brax's own `ppo.train`
+(its wrappers and evaluator, a few tiny iterations) and MuJoCo Playground's
+`wrapper.wrap_for_brax_training` (its vmap, episode and auto-reset wrappers)."""
 
 import functools
 
@@ -14,8 +14,10 @@ from brax.training.agents.ppo import train as brax_ppo
 from skaterl import tasks
 from skaterl.tasks import config as task_config
 
+EPISODE = 10      # steps; the task's own time limit and the wrappers' agree (the task re-draws
+                  # its command and clock only when it ends an episode itself)
 TINY = dict(num_timesteps=80, num_envs=4, batch_size=4, num_minibatches=2, unroll_length=5,
-            num_updates_per_batch=1, episode_length=20, num_evals=2, num_eval_envs=4,
+            num_updates_per_batch=1, episode_length=EPISODE, num_evals=2, num_eval_envs=4,
             normalize_observations=True, seed=0,
             network_factory=functools.partial(ppo_networks.make_ppo_networks,
                                               policy_hidden_layer_sizes=(16,),
@@ -24,7 +26,9 @@ TINY = dict(num_timesteps=80, num_envs=4, batch_size=4, num_minibatches=2, unrol
 
 @pytest.fixture(scope="module")
 def skate():
-    return tasks.make("skate", task_config.disable_randomness(tasks.default_config("skate")))
+    config = task_config.disable_randomness(tasks.default_config("skate"))
+    config.episode_length = EPISODE
+    return tasks.make("skate", config)
 
 
 def _train(environment, **options):
@@ -81,8 +85,17 @@ class PlaygroundTask:
         return self
 
 
-def test_playground_wrap_for_brax_training_trains_skate_through_a_state_adapter(skate):
+def test_playground_wrap_for_brax_training_steps_and_auto_resets_skate(skate):
+    """Playground's vmap, episode and auto-reset wrappers over the task (through the `data`
+    adapter): episodes end by time, restart from the first state, and are counted."""
     wrapper = pytest.importorskip("mujoco_playground").wrapper
-    env = PlaygroundTask(skate)
-    make_policy, params, evals = _train(env, wrap_env_fn=wrapper.wrap_for_brax_training)
-    _check(make_policy, params, evals, env)
+    env = wrapper.wrap_for_brax_training(PlaygroundTask(skate), episode_length=EPISODE)
+    state = jax.jit(env.reset)(jax.random.split(jax.random.PRNGKey(0), 2))
+    step = jax.jit(env.step)
+    first = np.asarray(state.info["AutoResetWrapper_first_obs"])
+    for k in range(1, EPISODE + 1):
+        state = step(state, np.zeros((2, env.action_size), np.float32))
+        assert np.all(np.isfinite(np.asarray(state.obs)))
+        assert np.asarray(state.done).tolist() == [float(k == EPISODE)] * 2
+    np.testing.assert_array_equal(np.asarray(state.obs), first)   # restarted at the first state
+    assert np.asarray(state.info["AutoResetWrapper_done_count"]).tolist() == [1, 1]
