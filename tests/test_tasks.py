@@ -63,11 +63,14 @@ def test_observation_carries_scaled_command_gravity_and_clock(skate):
     assert deck[1] < -0.05 and -0.8 < deck[2] < -0.6
 
 
-def test_commands_are_drawn_from_the_papers_ranges(skate, walk):
+def test_commands_are_drawn_from_their_ranges(skate, walk):
     keys = jax.random.split(jax.random.PRNGKey(0), 64)
-    skate_cmd = jax.vmap(skate[1])(keys).info["command"]
-    assert jnp.all((skate_cmd[:, 0] >= 0) & (skate_cmd[:, 0] <= 1))
-    assert jnp.all(skate_cmd[:, 1:] == 0)
+    skate_state = jax.vmap(skate[1])(keys)
+    skate_cmd = skate_state.info["command"]
+    assert jnp.all((skate_cmd[:, 0] >= 0.15) & (skate_cmd[:, 0] <= 1.05))
+    assert jnp.all(skate_cmd[:, 1:] == 0)         # the yaw rate comes from the heading error
+    target = skate_state.info["heading_target"]
+    assert jnp.all(jnp.abs(target) <= 0.2) and float(jnp.std(target)) > 0.05
     walk_cmd = jax.vmap(walk[1])(keys).info["command"]
     assert jnp.all((walk_cmd[:, 0] >= -0.3) & (walk_cmd[:, 0] <= 1.0))
     assert jnp.all(jnp.abs(walk_cmd[:, 1]) <= 0.3) and jnp.all(jnp.abs(walk_cmd[:, 2]) <= 0.5)
@@ -155,6 +158,7 @@ def test_domain_randomisation_gives_each_world_its_own_model():
     keys = jax.random.split(jax.random.PRNGKey(0), 4)
     params = jax.vmap(env.reset)(keys).info["params"]
     assert set(params) == {"geom_friction", "body_mass", "body_inertia", "jnt_stiffness",
+                           "dof_frictionloss",
                            "actuator_gainprm", "actuator_biasprm"}
     floor = env.model.geom("floor").id
     mu = np.asarray(params["geom_friction"][:, floor, 0])

@@ -84,6 +84,8 @@ class Runner:
     sim_dt: float = 0.001
     command: tuple[float, float, float] = (0.5, 0.0, 0.0)
     phase: float = 0.0
+    heading_target: float = 0.0     # rad; the yaw-rate command steers towards it (skate)
+    seed: int | None = None         # None: the home pose; else joint noise and a random phase
 
     def __post_init__(self):
         meta = self.policy.meta
@@ -114,13 +116,29 @@ class Runner:
 
     def reset(self):
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("home").id)
+        self.time_phase = self.phase
+        if self.seed is not None:
+            rng = np.random.default_rng(self.seed)
+            noise = self.config.reset.joint_noise
+            self.data.qpos[self._qpos] += rng.uniform(-noise, noise, len(self._qpos))
+            self.time_phase = float(rng.uniform())
         mujoco.mj_forward(self.model, self.data)
         self.last_action = np.zeros(self.meta["action_size"])
         self.off_deck_steps = 0
-        self.time_phase = self.phase
+        self.command = np.array(self.command, float)
+
+    def _steer(self):
+        """The task's heading command: the yaw-rate command from the deck's heading error."""
+        heading = getattr(self.config, "heading", None)
+        if self.task != "skate" or heading is None:
+            return
+        _, _, deck_yaw = frames.roll_pitch_yaw(self.s(f"{board.DECK_SITE}_framequat"), np)
+        self.command[2] = frames.heading_yaw_rate_command(
+            self.heading_target, deck_yaw, heading.gain, heading.max_yaw_rate, np)
 
     # -- observation (mirrors LeggedTask._observe without noise) --------------------------
     def observation(self) -> np.ndarray:
+        self._steer()
         d, scales = self.data, self.meta["obs_scales"]
         quat = self.s("imu_framequat")
         _, _, yaw = frames.roll_pitch_yaw(quat, np)
@@ -203,20 +221,33 @@ class Runner:
         return {k: np.array([r[k] for r in records]) for k in records[0]}
 
 
-def deploy_sim(source, speeds=(0.2, 0.4, 0.6, 0.8, 1.0), seconds=20.0, sim_dt=0.001):
-    """The eval metrics of `source` (a policy.onnx or policy folder) in plain MuJoCo."""
+def _padded(trace: dict, steps: int) -> dict:
+    """A trace that ended early, held at its last record (still `done`) up to `steps`."""
+    return {k: np.concatenate([v, np.repeat(v[-1:], steps - len(v), axis=0)])
+            for k, v in trace.items() if v.ndim == 1}
+
+
+def deploy_sim(source, speeds=(0.2, 0.4, 0.6, 0.8, 1.0), seconds=20.0, sim_dt=0.001,
+               episodes: int = 1, seed: int = 0):
+    """The eval metrics of `source` (a policy.onnx or policy folder) in plain MuJoCo:
+    `episodes` per speed; one episode starts from the home pose, more start from seeded joint
+    noise and a random clock phase."""
     from skaterl import metrics
     policy = load_any(source)
     meta = policy.meta
+    steps = int(round(seconds / meta["ctrl_dt"]))
     rows = {}
-    for speed in speeds:
-        runner = Runner(policy, sim_dt=sim_dt, command=(speed, 0.0, 0.0))
-        trace = runner.run(seconds)
-        records = {k: v[None] for k, v in trace.items() if v.ndim == 1}
+    for i, speed in enumerate(speeds):
+        traces = []
+        for e in range(episodes):
+            start = None if episodes == 1 else seed * 100003 + i * 1009 + e
+            runner = Runner(policy, sim_dt=sim_dt, command=(speed, 0.0, 0.0), seed=start)
+            traces.append(_padded(runner.run(seconds), steps))
+        records = {k: np.stack([t[k] for t in traces]) for k in traces[0]}
         done = records["done"]
         alive, terminated = metrics.alive_mask(done)
         rows[f"{speed:.2f}"] = metrics.episode_metrics(meta["task"], records, alive, terminated,
                                                        meta["ctrl_dt"], meta["gait_period"])
     return {"task": meta["task"], "sim_dt": sim_dt, "ctrl_dt": meta["ctrl_dt"],
-            "seconds": seconds, "rows": rows}
+            "seconds": seconds, "episodes_per_speed": episodes, "seed": seed, "rows": rows}
 

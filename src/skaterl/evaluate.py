@@ -29,10 +29,13 @@ def eval_config(policy: Policy, seconds: float, conditions: dict) -> ml_collecti
     if unknown:
         raise ValueError(f"unknown eval condition {unknown[0]!r}; choose from "
                          f"{', '.join(CONDITIONS)}")
-    config = task_config.disable_randomness(ml_collections.ConfigDict(policy.meta["env_config"]))
+    config = task_config.disable_randomness(task_config.with_defaults(
+        policy.meta["env_config"], tasks.default_config(policy.meta["task"])))
     config.episode_length = int(round(seconds / config.ctrl_dt))
     config.command.resample_every = config.episode_length + 1
     config.reset.random_phase = False
+    if "heading" in config:
+        config.heading.target_offset = (0.0, 0.0)    # hold the start heading: drift shows
     dr = config.domain_randomization
     if "friction" in conditions or "grip" in conditions:
         dr.friction.enabled = True

@@ -145,7 +145,7 @@ class LeggedTask(Env):
     def _task_obs(self, measurements, readings, rng) -> list[jax.Array]:
         return []
 
-    def _task_terms(self, measurements, readings, info) -> dict[str, jax.Array]:
+    def _task_terms(self, measurements, readings, info, swing, in_contact) -> dict[str, jax.Array]:
         return {}
 
     def _task_termination(self, measurements, readings, info) -> tuple[jax.Array, dict]:
@@ -154,25 +154,25 @@ class LeggedTask(Env):
     def _task_metrics(self, measurements, readings, info) -> dict[str, jax.Array]:
         return {}
 
-    def _task_info(self) -> dict[str, jax.Array]:
+    def _task_info(self, rng) -> dict[str, jax.Array]:
         return {}
 
     # -- reset ----------------------------------------------------------------------------
     def _episode_info(self, rng) -> dict:
         """Everything an episode starts with besides physics: command, clock, histories."""
-        k_cmd, k_phase, k_params, k_shove, rng = jax.random.split(rng, 5)
+        k_cmd, k_phase, k_params, k_shove, k_task, rng = jax.random.split(rng, 6)
         phase = (jax.random.uniform(k_phase) if self.config.reset.random_phase
                  else jnp.zeros(()))
         n = self.action_size
         return {"rng": rng, "command": self._sample_command(k_cmd), "phase": phase,
                 "last_action": jnp.zeros(n), "joint_vel_1": jnp.zeros(n),
                 "joint_vel_2": jnp.zeros(n), "in_contact": jnp.ones(2, bool),
-                "contact_steps": jnp.zeros(2, jnp.int32),
+                "contact_steps": jnp.zeros(2, jnp.int32), "air_steps": jnp.zeros(2, jnp.int32),
                 "task_steps": jnp.zeros((), jnp.int32), "command_steps": jnp.zeros((), jnp.int32),
                 "truncation": jnp.zeros(()),
                 "params": randomize.sample_params(self.model, self._randomize_index,
                                                   self.config.domain_randomization, k_params),
-                "shove_countdown": self._shove_interval(k_shove), **self._task_info()}
+                "shove_countdown": self._shove_interval(k_shove), **self._task_info(k_task)}
 
     def _shove_interval(self, rng):
         low, high = self.config.shoves.interval
@@ -250,9 +250,9 @@ class LeggedTask(Env):
             "stand_still": R.stand_still(readings.joint_pos, self.default_pose, info["command"],
                                          r.stand_still_command),
             "early_termination": R.early_termination(fell),
-            "gait_contact_force": R.gait_contact_force(swing, readings.foot_force,
-                                                       self.robot_weight / 2),
-            "gait_swing_speed": R.gait_swing_speed(swing, self._foot_speed(m, readings),
+            "gait_contact_force": R.gait_contact_force(
+                swing, readings.foot_force, self.robot_weight * r.contact_full_force_share),
+            "gait_swing_speed": R.gait_swing_speed(swing, self._foot_speed(m, readings, swing),
                                                    r.foot_full_speed),
             "contact_force_excess": R.contact_force_excess(readings.foot_force,
                                                            r.contact_force_limit),
@@ -266,7 +266,8 @@ class LeggedTask(Env):
             "base_height": R.base_height(readings.base_pos[2], r.base_height_target),
         }
 
-    def _foot_speed(self, m, readings: Readings) -> jax.Array:
+    def _foot_speed(self, m, readings: Readings, swing) -> jax.Array:
+        """Speed (m/s) of each sole that the swing-speed clock (r11) scores: over the ground."""
         return jnp.linalg.norm(readings.sole_linvel, axis=-1)
 
     def _fell(self, readings: Readings) -> jax.Array:
@@ -276,14 +277,42 @@ class LeggedTask(Env):
     def metric_names(self) -> tuple[str, ...]:
         return (tuple(f"reward/{k}" for k in self._scales)
                 + ("command_speed", "speed", "speed_error", "left_foot_contact",
-                   "right_foot_contact", "left_swing", "terminated", "diverged", "torque_rms",
-                   "mech_power", "base_x", "base_y")
+                   "right_foot_contact", "left_swing", "left_clock_agreement", "terminated",
+                   "diverged", "torque_rms", "mech_power", "base_x", "base_y")
                 + tuple(self._task_metric_names()))
 
     def _task_metric_names(self) -> tuple[str, ...]:
         return ()
 
     # -- step -----------------------------------------------------------------------------
+    def score(self, m, action: jax.Array, info: dict):
+        """Clock, termination and reward of one control step that ended in measurements `m`
+        after `action` (info is the step's input, returned updated). `step` calls it on the
+        physics; scripted motions (`tasks.scripted`) call it on measurements of their own."""
+        info = dict(info)
+        readings = self._read(m)
+        info["phase"] = gait.advance(info["phase"], self.dt, self.schedule.period)
+        info["command"] = self._update_command(m, readings, info)
+        swing = gait.indicators(self.schedule, info["phase"])
+        in_contact = readings.foot_force > self.config.contact_force
+        task_ended, task_info = self._task_termination(m, readings, info)
+        info.update(task_info)
+        fell = self._fell(readings) | task_ended
+        terms = self._walking_terms(m, readings, action, info, swing, in_contact, fell)
+        terms.update(self._task_terms(m, readings, info, swing, in_contact))
+        terms = {k: v for k, v in terms.items() if k in self._scales}
+        reward = R.total(terms, self._scales, self.dt, self.config.reward.clip_at_zero)
+        info.update(last_action=action, joint_vel_2=info["joint_vel_1"],
+                    joint_vel_1=readings.joint_vel, in_contact=in_contact,
+                    contact_steps=jnp.where(in_contact == info["in_contact"],
+                                            info["contact_steps"] + 1, 0),
+                    air_steps=jnp.where(in_contact, 0, info["air_steps"] + 1))
+        return readings, info, swing, in_contact, fell, terms, reward
+
+    def _update_command(self, m, readings, info) -> jax.Array:
+        """The command this step is scored and observed with (a task may steer it)."""
+        return info["command"]
+
     def step(self, state: State, action: jax.Array) -> State:
         info = dict(state.info)
         rng, k_obs, k_shove, k_dir, k_next, k_cmd = jax.random.split(info["rng"], 6)
@@ -297,18 +326,7 @@ class LeggedTask(Env):
                 physics, info["shove_countdown"], k_shove, k_dir)
         physics = self.physics.step(physics, ctrl, info["params"])
         m = physics.measurements
-        readings = self._read(m)
-
-        info["phase"] = gait.advance(info["phase"], self.dt, self.schedule.period)
-        swing = gait.indicators(self.schedule, info["phase"])
-        in_contact = readings.foot_force > self.config.contact_force
-        task_ended, task_info = self._task_termination(m, readings, info)
-        info.update(task_info)
-        fell = self._fell(readings) | task_ended
-        terms = self._walking_terms(m, readings, action, info, swing, in_contact, fell)
-        terms.update(self._task_terms(m, readings, info))
-        terms = {k: v for k, v in terms.items() if k in self._scales}
-        reward = R.total(terms, self._scales, self.dt)
+        readings, info, swing, in_contact, fell, terms, reward = self.score(m, action, info)
 
         diverged = physics.diverged
         terminated = fell | diverged
@@ -321,20 +339,19 @@ class LeggedTask(Env):
         resample = info["command_steps"] >= self.config.command.resample_every
         info["command"] = jnp.where(resample, self._sample_command(k_cmd), info["command"])
         info["command_steps"] = jnp.where(resample, 0, info["command_steps"])
-        info.update(last_action=action, joint_vel_2=info["joint_vel_1"],
-                    joint_vel_1=readings.joint_vel, in_contact=in_contact, rng=rng,
-                    contact_steps=jnp.where(in_contact == info["in_contact"],
-                                            info["contact_steps"] + 1, 0),
-                    truncation=truncated.astype(jnp.float32))
+        info.update(rng=rng, truncation=truncated.astype(jnp.float32))
         obs = self._observe(m, readings, info, k_obs)
 
         speed = readings.com_linvel_heading[0]
-        metrics = {f"reward/{k}": self._scales[k] * v * self.dt for k, v in terms.items()}
+        # Start from the metrics the state carries: wrappers (Brax's EvalWrapper) add their own.
+        metrics = dict(state.metrics)
+        metrics.update({f"reward/{k}": self._scales[k] * v * self.dt for k, v in terms.items()})
         metrics.update(command_speed=info["command"][0], speed=speed,
                        speed_error=jnp.abs(speed - info["command"][0]),
                        left_foot_contact=in_contact[0].astype(jnp.float32),
                        right_foot_contact=in_contact[1].astype(jnp.float32),
                        left_swing=swing[0], terminated=terminated.astype(jnp.float32),
+                       left_clock_agreement=(in_contact[0] == (swing[0] < 0)).astype(jnp.float32),
                        diverged=diverged.astype(jnp.float32),
                        torque_rms=jnp.sqrt(jnp.mean(jnp.square(readings.actuator_force))),
                        mech_power=jnp.sum(jnp.abs(readings.actuator_force * readings.joint_vel)),

@@ -62,6 +62,9 @@ def base_config() -> ml_collections.ConfigDict:
             "tracking_sigma": 0.25,          # (m/s)², (rad/s)² (Barkour)
             "stand_still_command": 0.1,      # m/s below which r8 applies (walking paper)
             "foot_full_speed": 0.2,          # m/s where the swing-speed clock saturates (Singh)
+            "contact_full_force_share": 0.5,   # × robot weight where the contact clock (r10)
+                                               # saturates (Singh: m·g/2)
+            "clip_at_zero": True,            # clip(Σ scale·term·dt, 0, ·) (Barkour)
             "contact_force_limit": 1500.0,   # N (walking paper r12)
             "phase_change_min_time": 0.1,    # s a foot must hold its contact state before r13
                                              # pays for a change (choice: without it a foot
@@ -94,23 +97,23 @@ def base_config() -> ml_collections.ConfigDict:
     })
 
 
-def _fail(key: str, value, allowed: str):
+def fail(key: str, value, allowed: str):
     raise ValueError(f"config {key} = {value!r}: {allowed}")
 
 
-def _check_range(key: str, bounds, lower=-math.inf):
+def check_range(key: str, bounds, lower=-math.inf):
     if len(bounds) != 2 or not lower <= bounds[0] <= bounds[1]:
-        _fail(key, bounds, f"must be (low, high) with {lower} ≤ low ≤ high")
+        fail(key, bounds, f"must be (low, high) with {lower} ≤ low ≤ high")
 
 
 def n_substeps(config) -> int:
     """ctrl_dt / sim_dt, which must be a positive integer."""
     for key in ("ctrl_dt", "sim_dt"):
         if not config[key] > 0:
-            _fail(key, config[key], "must be a positive number of seconds")
+            fail(key, config[key], "must be a positive number of seconds")
     ratio = config.ctrl_dt / config.sim_dt
     if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
-        _fail("ctrl_dt / sim_dt", ratio, "must be a whole number of physics steps")
+        fail("ctrl_dt / sim_dt", ratio, "must be a whole number of physics steps")
     return int(round(ratio))
 
 
@@ -118,34 +121,34 @@ def validate(config, reward_terms: tuple[str, ...]) -> None:
     """Raises one ValueError naming the first bad key, its value and what is allowed."""
     n_substeps(config)
     if not (isinstance(config.episode_length, int) and config.episode_length > 0):
-        _fail("episode_length", config.episode_length, "must be a positive integer of steps")
+        fail("episode_length", config.episode_length, "must be a positive integer of steps")
     if not config.action_scale > 0:
-        _fail("action_scale", config.action_scale, "must be > 0 rad")
+        fail("action_scale", config.action_scale, "must be > 0 rad")
     for key in ("double_support", "single_support"):
         if not config.gait[key] > 0:
-            _fail(f"gait.{key}", config.gait[key], "must be > 0 s")
+            fail(f"gait.{key}", config.gait[key], "must be > 0 s")
     for key in ("lin_vel_x", "lin_vel_y", "yaw_rate"):
-        _check_range(f"command.{key}", config.command[key])
+        check_range(f"command.{key}", config.command[key])
     if not 0 <= config.command.zero_probability <= 1:
-        _fail("command.zero_probability", config.command.zero_probability, "must be in [0, 1]")
+        fail("command.zero_probability", config.command.zero_probability, "must be in [0, 1]")
     if not config.command.resample_every > 0:
-        _fail("command.resample_every", config.command.resample_every, "must be > 0 steps")
+        fail("command.resample_every", config.command.resample_every, "must be > 0 steps")
     unknown = sorted(set(config.reward.scales) - set(reward_terms))
     if unknown:
-        _fail("reward.scales", unknown[0], f"unknown reward term; terms: {', '.join(reward_terms)}")
+        fail("reward.scales", unknown[0], f"unknown reward term; terms: {', '.join(reward_terms)}")
     if not config.reward.tracking_sigma > 0:
-        _fail("reward.tracking_sigma", config.reward.tracking_sigma, "must be > 0")
+        fail("reward.tracking_sigma", config.reward.tracking_sigma, "must be > 0")
     if not config.noise.level >= 0:
-        _fail("noise.level", config.noise.level, "must be ≥ 0")
-    _check_range("shoves.interval", config.shoves.interval, lower=0.0)
-    _check_range("shoves.speed", config.shoves.speed, lower=0.0)
+        fail("noise.level", config.noise.level, "must be ≥ 0")
+    check_range("shoves.interval", config.shoves.interval, lower=0.0)
+    check_range("shoves.speed", config.shoves.speed, lower=0.0)
     if config.shoves.enabled and config.shoves.interval[0] < config.ctrl_dt:
-        _fail("shoves.interval", config.shoves.interval, "must be at least one control step")
+        fail("shoves.interval", config.shoves.interval, "must be at least one control step")
     for switch in randomize.SWITCHES:
         group = config.domain_randomization[switch]
         for key, value in group.items():
             if key != "enabled":
-                _check_range(f"domain_randomization.{switch}.{key}", value, lower=0.0)
+                check_range(f"domain_randomization.{switch}.{key}", value, lower=0.0)
 
 
 def disable_randomness(config) -> ml_collections.ConfigDict:
@@ -156,3 +159,18 @@ def disable_randomness(config) -> ml_collections.ConfigDict:
     for switch in randomize.SWITCHES:
         config.domain_randomization[switch].enabled = False
     return config
+
+
+def with_defaults(saved: dict, defaults: ml_collections.ConfigDict) -> ml_collections.ConfigDict:
+    """A saved task config (a policy's `env_config`) completed with the keys it predates."""
+    merged = defaults.to_dict()
+
+    def update(into, values):
+        for key, value in values.items():
+            if isinstance(value, dict) and isinstance(into.get(key), dict) and key != "scales":
+                update(into[key], value)
+            else:
+                into[key] = value
+
+    update(merged, saved)
+    return ml_collections.ConfigDict(merged)

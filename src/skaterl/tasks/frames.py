@@ -73,3 +73,10 @@ def fallen(base_z, gravity_local, joint_pos, joint_low, joint_high, termination,
     margin = termination.joint_limit_margin
     out_of_limits = xp.any((joint_pos < joint_low - margin) | (joint_pos > joint_high + margin))
     return (base_z < termination.min_base_height) | (tilt > termination.max_tilt) | out_of_limits
+
+
+def heading_yaw_rate_command(target, yaw, gain, max_yaw_rate, xp=None):
+    """ψ̇_cmd = clip(gain · wrap(ψ_target − ψ), ±max) (rad/s): legged_gym's heading command."""
+    xp = xp or _jnp()
+    delta = target - yaw
+    return xp.clip(gain * xp.arctan2(xp.sin(delta), xp.cos(delta)), -max_yaw_rate, max_yaw_rate)

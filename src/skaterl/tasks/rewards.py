@@ -144,7 +144,16 @@ def right_foot_rotation_on_deck(deck_angvel_xy, right_foot_angvel_xy):
     return jnp.sum(jnp.square(deck_angvel_xy - right_foot_angvel_xy))
 
 
-def total(terms: dict[str, jax.Array], scales: dict[str, float], dt: float) -> jax.Array:
-    """clip(Σ scale·term·dt, 0, 1e4) (Barkour tutorial, which the walking paper follows)."""
-    weighted = sum(scales[name] * value for name, value in terms.items())
-    return jnp.clip(weighted * dt, 0.0, 1e4)
+def foot_air_time(was_in_contact, in_contact, air_steps, dt, threshold, cap):
+    """At a touchdown, min(T_air, cap) − threshold (s), else 0 (Playground's feet_air_time):
+    a foot that lands after a long swing earns it, one that taps the ground pays it."""
+    touchdown = in_contact & ~was_in_contact
+    return jnp.where(touchdown, jnp.minimum(air_steps * dt, cap) - threshold, 0.0)
+
+
+def total(terms: dict[str, jax.Array], scales: dict[str, float], dt: float,
+          clip_at_zero: bool = True) -> jax.Array:
+    """Σ scale·term·dt, clipped to [0, 1e4] when `clip_at_zero` (Barkour tutorial, which the
+    walking paper follows)."""
+    weighted = sum(scales[name] * value for name, value in terms.items()) * dt
+    return jnp.clip(weighted, 0.0, 1e4) if clip_at_zero else weighted

@@ -1,0 +1,50 @@
+"""The skate reward ranks scripted motions the way the task means it to: a push on the clock
+earns more per step than tapping, scuffing, riding on one foot or standing still
+(`skaterl.tasks.scripted`, `bench/reward_audit.py`)."""
+
+import pytest
+
+from skaterl import tasks
+from skaterl.tasks import config as task_config
+from skaterl.tasks import scripted
+
+PAPER_CLOCK = {"gait_contact_force": 0.02, "gait_swing_speed": 0.2, "left_foot_air_time": 0.0}
+
+
+def _scorer(paper_weights=False):
+    config = task_config.disable_randomness(tasks.default_config("skate"))
+    if paper_weights:
+        config.reward.scales.update(PAPER_CLOCK)
+        config.reward.contact_full_force_share = 0.5
+        config.reward.deck_tracking_sigma = 0.25
+    return scripted.Scorer(tasks.make("skate", config))
+
+
+@pytest.fixture(scope="module")
+def scorer():
+    return _scorer()
+
+
+@pytest.mark.parametrize("command", [0.2, 0.5, 0.9])
+def test_a_push_on_the_clock_earns_the_most_per_step(scorer, command):
+    scores = {m: scorer(m, 0.0 if m == "stand" else command, command)["reward"]
+              for m in scripted.MOTIONS}
+    push = scores.pop("push")
+    runner_up = max(scores, key=scores.get)
+    assert push > 1.08 * scores[runner_up], (push, scores)
+
+
+def test_tapping_pays_for_each_short_flight(scorer):
+    tap = scorer("tap", 0.5, 0.5)["terms"]
+    push = scorer("push", 0.5, 0.5)["terms"]
+    assert tap["left_foot_air_time"] < 0 < push["left_foot_air_time"]
+    assert push["gait_contact_force"] > 1.5 * tap["gait_contact_force"]
+
+
+def test_the_papers_clock_weights_hardly_tell_a_push_from_a_tap():
+    """Why the first policy ignored the clock: at r10 0.02 / r11 0.2 a tap earns within 3 %
+    of a push at the same speed."""
+    scorer = _scorer(paper_weights=True)
+    push = scorer("push", 0.5, 0.5)["reward"]
+    tap = scorer("tap", 0.5, 0.5)["reward"]
+    assert abs(push - tap) < 0.03 * push
