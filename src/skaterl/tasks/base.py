@@ -357,7 +357,11 @@ class LeggedTask(Env):
                        mech_power=jnp.sum(jnp.abs(readings.actuator_force * readings.joint_vel)),
                        base_x=readings.base_pos[0], base_y=readings.base_pos[1],
                        **self._task_metrics(m, readings, info))
-        metrics = {k: jnp.nan_to_num(jnp.asarray(v, jnp.float32)) for k, v in metrics.items()}
+        # A diverged world's readings are garbage (not only NaN): its metrics read 0, but for
+        # `diverged` itself.
+        metrics = {k: jnp.where(diverged & (k != "diverged"), 0.0,
+                                jnp.nan_to_num(jnp.asarray(v, jnp.float32)))
+                   for k, v in metrics.items()}
 
         fresh = self._episode_info(k_next)
         fresh.pop("truncation")
