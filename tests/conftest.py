@@ -2,6 +2,15 @@
 its OpenGL backend itself when a test first renders (skaterl.render.gl_backend)."""
 
 import math
+import os
+
+# The tests compile far more than they run (MJX's step alone is over a third of the suite): XLA's
+# backend optimisation level 0 compiles the skate scene's MJX step a third faster here (94 → 63 s)
+# and runs the tests' small batches a little slower; results agree with the default level to
+# float32 rounding. Set before JAX starts; XLA_FLAGS that already choose a level win.
+if "xla_backend_optimization_level" not in os.environ.get("XLA_FLAGS", ""):
+    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "")
+                               + " --xla_backend_optimization_level=0").strip()
 
 import mujoco
 import numpy as np
