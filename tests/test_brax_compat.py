@@ -33,7 +33,7 @@ def skate():
 
 def _train(environment, **options):
     evals = []
-    make_policy, params, metrics = brax_ppo.train(
+    make_policy, params, _ = brax_ppo.train(
         environment=environment, progress_fn=lambda step, m: evals.append((step, dict(m))),
         **{**TINY, **options})
     return make_policy, params, evals

@@ -54,7 +54,7 @@ def _without_gl(backend="glfw"):
 
 def _skaterl(*args, env=None, cwd=None):
     return subprocess.run([sys.executable, "-m", "skaterl.cli", *args], env=env, cwd=cwd,
-                          capture_output=True, text=True, timeout=600)
+                          capture_output=True, text=True, timeout=600, check=False)
 
 
 def test_without_gl_help_and_other_commands_work_and_play_says_what_to_install(tmp_path):
@@ -74,7 +74,8 @@ def test_without_gl_help_and_other_commands_work_and_play_says_what_to_install(t
 def test_help_imports_neither_mujoco_nor_jax_nor_brax():
     code = ("import sys; from skaterl import cli; cli.build_parser().format_help(); "
             "print(sorted({'mujoco', 'jax', 'brax', 'numpy'} & set(sys.modules)))")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=False)
     assert done.stdout.strip() == "[]", done.stderr
 
 
@@ -107,7 +108,8 @@ def test_commands_name_the_path_and_the_speed_range_they_were_given(tmp_path, ca
     err = capsys.readouterr().err
     assert "speed 1.5 m/s is outside the skate policy's command range: 0.0…1.0 m/s" in err
     assert cli.main(["train", "--num-processes", "2", "--process-id", "2"]) == 2
-    assert "--process-id: 2 is not allowed: must be < --num-processes (2)" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--process-id: 2 is not allowed: must be < --num-processes (2)" in err
 
 
 def test_play_never_overwrites_an_earlier_output(tmp_path):

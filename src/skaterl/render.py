@@ -41,7 +41,7 @@ def _probe(backend: str) -> str | None:
     env.pop("PYOPENGL_PLATFORM", None)
     try:
         done = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True,
-                              text=True, timeout=120)
+                              text=True, timeout=120, check=False)
     except subprocess.TimeoutExpired:
         return "no context within 120 s"
     if done.returncode == 0:
@@ -179,7 +179,7 @@ def write_mp4(path: str | os.PathLike, frames, fps: int) -> pathlib.Path:
            "-i", "-", "-an", "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-c:v", "libx264",
            "-pix_fmt", "yuv420p", str(path)]
     done = subprocess.run(cmd, input=frames.tobytes(), capture_output=True,
-                          start_new_session=True)
+                          start_new_session=True, check=False)
     if done.returncode:
         why = (done.stderr.decode(errors="replace").strip().splitlines() or ["?"])[-1]
         raise OSError(f"ffmpeg could not write {path}: {why}")

@@ -35,8 +35,7 @@ from skaterl.train import ppo as ppo_lib
 
 PACKAGES = ("skaterl", "mujoco", "mujoco-mjx", "jax", "jaxlib", "brax", "flax", "optax",
             "ml_collections", "numpy")
-KEY_METRICS = {"skate": ("deck_speed_error", "right_foot_on_deck", "left_clock_agreement"),
-               "walk": ("speed_error",)}
+KEY_METRICS = {"skate": ("deck_speed_error", "right_foot_on_deck"), "walk": ("speed_error",)}
 
 
 class TrainingDiverged(RuntimeError):
@@ -314,7 +313,8 @@ def train(config, run_dir: Path | None = None, resume: bool = False, progress: b
                 steps = iteration * layout.steps_per_iteration
                 logger.write({"iteration": iteration, "env_steps": steps,
                               "wall_s": now - t0, "steps_per_s": rate, **m})
-                line = _progress_line(iteration, layout.iterations, steps, total, rate, eta, m, keys)
+                line = _progress_line(iteration, layout.iterations, steps, total, rate, eta, m,
+                                      keys)
                 logger.log.info(line)
                 if bar is not None:
                     bar.update(layout.steps_per_iteration)
