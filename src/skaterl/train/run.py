@@ -35,7 +35,8 @@ from skaterl.train import ppo as ppo_lib
 
 PACKAGES = ("skaterl", "mujoco", "mujoco-mjx", "jax", "jaxlib", "brax", "flax", "optax",
             "ml_collections", "numpy")
-KEY_METRICS = {"skate": ("deck_speed_error", "right_foot_on_deck"), "walk": ("speed_error",)}
+KEY_METRICS = {"skate": ("deck_speed_error", "right_foot_on_deck", "left_clock_agreement"),
+               "walk": ("speed_error",)}
 
 
 class TrainingDiverged(RuntimeError):
