@@ -14,7 +14,7 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--batch", type=int, nargs="+", default=[64, 256, 1024])
     parser.add_argument("--backends", nargs="+", default=["cpu"])
-    parser.add_argument("--out", default=str(pathlib.Path(__file__).parent / "results_vs_before.json"))
+    parser.add_argument("--out", default=str(BEFORE.parents[1] / "results_vs_before.json"))
     args = parser.parse_args()
     print(bench.HEADER)
     result = bench.run(backends=args.backends, batch_sizes=tuple(args.batch), out=args.out,

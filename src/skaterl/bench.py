@@ -35,6 +35,7 @@ REPEATS = 3     # each row reports the fastest of 3 timed runs
 MIN_PHYSICS_STEPS = 25_000   # per timed run: small batches step longer, so no run lasts ~10 ms
 CTRL_DT = 0.02               # s, the tasks' control step
 BASELINE = "baseline"
+BASELINE_ROUNDS = 3
 
 
 @dataclasses.dataclass
@@ -152,17 +153,26 @@ def run(scene_name="skate", backends=None, batch_sizes=(64, 256, 1024), n_subste
         models[BASELINE] = load_xml(baseline)
     substeps = {k: n_substeps or control_substeps(m) for k, m in models.items()}
     rows = []
+    # With a baseline, the two models' rows alternate for `BASELINE_ROUNDS` rounds and each
+    # keeps its best: load from other processes then hits both alike.
+    rounds = 1 if baseline is None else BASELINE_ROUNDS
     for batch in batch_sizes:
         # Both models time the same simulated seconds: the baseline's steps follow the scene's.
         steps = timed_control_steps(batch, substeps["scene"], control_steps, min_physics_steps)
         for name in ("ceiling", *backends):
-            for which, m in models.items():
-                if name == "ceiling":
-                    row = ceiling(m, batch, substeps[which], steps, nthread)
-                else:
-                    row = backend_row(name, m, batch, substeps[which], steps, nthread)
-                rows.append(dataclasses.replace(row, model=which))
-                log(_format_row(rows[-1]))
+            best = {}
+            for _ in range(rounds):
+                for which, m in models.items():
+                    if name == "ceiling":
+                        row = ceiling(m, batch, substeps[which], steps, nthread)
+                    else:
+                        row = backend_row(name, m, batch, substeps[which], steps, nthread)
+                    kept = best.get(which)
+                    if kept is None or row.control_steps_per_s > kept.control_steps_per_s:
+                        best[which] = dataclasses.replace(row, model=which)
+            for row in best.values():
+                rows.append(row)
+                log(_format_row(row))
     result = {
         "scene": scene_name, "n_substeps": substeps["scene"],
         "baseline": None if baseline is None else str(baseline),
