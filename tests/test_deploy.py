@@ -95,13 +95,29 @@ def test_plain_mujoco_observation_equals_the_tasks(smoke_policy):
     np.testing.assert_allclose(runner.observation(), np.asarray(state.obs), atol=0.05)
 
 
+def _all_finite(row) -> bool:
+    """Every number of an eval row: scalars, [p5, p95] pairs and per-episode lists."""
+    values = []
+    for v in row.values():
+        values += ([x for xs in v.values() for x in xs] if isinstance(v, dict)
+                   else list(np.ravel(v)))
+    return bool(np.all(np.isfinite(values)))
+
+
 def test_deploy_sim_runs_the_onnx_policy_at_1khz_and_reports_eval_metrics(exported):
     result = deploy.deploy_sim(exported, speeds=(0.3, 0.6), seconds=1.0, sim_dt=0.001)
     assert result["sim_dt"] == 0.001 and set(result["rows"]) == {"0.30", "0.60"}
     for row in result["rows"].values():
         assert {"survival_rate", "speed_error_mps", "right_foot_on_deck", "slip_distance_m",
                 "pushes_per_cycle", "heading_drift_deg", "distance_m", "mech_power_W"} <= set(row)
-        assert all(np.isfinite(v) for v in row.values())
+        assert _all_finite(row) and 0.0 <= row["clock_agreement"] <= 1.0
+    two = deploy.deploy_sim(exported, speeds=(0.3,), seconds=0.5, sim_dt=0.002, episodes=2)
+    assert two["episodes_per_speed"] == 2
+    assert len(two["rows"]["0.30"]["per_episode"]["clock_agreement"]) == 2
+    policy = deploy.load_any(exported)
+    a, b, home = (deploy.Runner(policy, seed=s) for s in (1, 2, None))
+    assert not np.allclose(a.data.qpos, b.data.qpos) and a.time_phase != b.time_phase
+    assert home.time_phase == 0.0
     assert "jax" not in subprocess.run(
         [sys.executable, "-c", "import sys, skaterl.deploy as d; d.deploy_sim(sys.argv[1], (0.5,),"
          " 0.2); print(' '.join(m for m in sys.modules if m.split('.')[0] == 'jax'))",
@@ -115,7 +131,7 @@ def test_eval_writes_metrics_and_plots(smoke_policy, tmp_path):
     assert saved["rows"].keys() == {"0.20", "0.60"} and saved["conditions"]["friction"] == 0.6
     for row in result["rows"].values():
         assert row["episodes"] == 2 and 0.0 <= row["survival_rate"] <= 1.0
-        assert all(np.isfinite(v) for v in row.values())
+        assert _all_finite(row) and len(row["per_episode"]["clock_agreement"]) == 2
     for name in ("speed_vs_command.png", "gait_diagram.png", "joint_torques.png"):
         assert (tmp_path / name).stat().st_size > 10_000
     with pytest.raises(ValueError, match="unknown eval condition 'ice'"):

@@ -63,15 +63,16 @@ def _start(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(key.qpos).copy(), np.asarray(key.ctrl).copy()
 
 
-def load_xml(path) -> mujoco.MjModel:
-    """Any MJCF file, to bench another model (e.g. Brax's humanoid) with the same rows."""
+def load_xml(path, option: str = "--xml") -> mujoco.MjModel:
+    """Any MJCF file, to bench another model (e.g. Brax's humanoid) with the same rows;
+    errors name the `option` it came from."""
     path = pathlib.Path(path)
     if not path.is_file():
-        raise ValueError(f"--xml {str(path)!r}: no such file")
+        raise ValueError(f"{option} {str(path)!r}: no such file")
     try:
         return mujoco.MjModel.from_xml_path(str(path))
     except ValueError as err:
-        raise ValueError(f"--xml {str(path)!r} is not a loadable MJCF model: {err}") from None
+        raise ValueError(f"{option} {str(path)!r} is not a loadable MJCF model: {err}") from None
 
 
 def _home_state(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
@@ -150,7 +151,7 @@ def run(scene_name="skate", backends=None, batch_sizes=(64, 256, 1024), n_subste
         model = scene.load(scene_name, visuals=False).model     # the model the tasks step
     models = {"scene": model}
     if baseline is not None:
-        models[BASELINE] = load_xml(baseline)
+        models[BASELINE] = load_xml(baseline, "--baseline")
     substeps = {k: n_substeps or control_substeps(m) for k, m in models.items()}
     rows = []
     # With a baseline, the two models' rows alternate for `BASELINE_ROUNDS` rounds and each

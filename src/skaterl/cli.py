@@ -93,7 +93,8 @@ def _bench(args) -> int:
     print(bench.HEADER)
     result = bench.run(scene_name=args.scene, backends=args.backends,
                        batch_sizes=tuple(args.batch), control_steps=args.steps,
-                       nthread=args.threads, out=args.out, xml=args.xml)
+                       nthread=args.threads, out=args.out, xml=args.xml,
+                       baseline=args.baseline)
     print()
     print(bench.format_table(result))
     print(f"\nwrote {args.out}")
@@ -247,6 +248,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=COUNT, default=None, help="cpu threads (default: all cores)")
     p.add_argument("--xml", default=None, metavar="MJCF",
                    help="bench this MJCF file instead of a scene (e.g. Brax's humanoid.xml)")
+    p.add_argument("--baseline", default=None, metavar="MJCF",
+                   help="also time this MJCF file, alternating with the scene, and print "
+                        "scene/baseline ratios (e.g. bench/models/skate_before_issue13.xml)")
     p.add_argument("--out", default="bench/results.json")
     p.set_defaults(run=_bench)
 

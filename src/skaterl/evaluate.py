@@ -119,7 +119,8 @@ def evaluate(policy: Policy, speeds=(0.2, 0.4, 0.6, 0.8, 1.0), episodes: int = 6
             policy.meta["gait_period"])
     result = {"task": task, "episodes_per_speed": episodes, "seconds": seconds,
               "conditions": dict(conditions or {}), "backend": backend,
-              "policy": policy.meta.get("source", ""), "rows": rows}
+              "policy": policy.meta.get("source", ""),
+              "provenance": policy.meta.get("provenance", {}), "rows": rows}
     if out is not None:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)

@@ -128,7 +128,19 @@ def from_run(run_dir: Path) -> Policy:
                   obs_mean=leaf[".train.normalizer.mean"][0],
                   obs_std=leaf[".train.normalizer.std"][0],
                   meta={**task_meta(env, config.env), "source": str(found),
-                        "env_steps": int(meta["iteration"]) * _steps_per_iteration(config)})
+                        "env_steps": int(meta["iteration"]) * _steps_per_iteration(config),
+                        "provenance": _provenance(run_dir, int(meta["iteration"]), config)})
+
+
+def _provenance(run_dir: Path, iteration: int, config) -> dict:
+    """Where a policy comes from, in words that stay true wherever it is copied."""
+    try:
+        commit = json.loads((run_dir / "config.json").read_text()).get("git_commit", "")
+    except (OSError, json.JSONDecodeError):
+        commit = ""
+    return {"run": run_dir.name, "iteration": iteration,
+            "env_steps": iteration * _steps_per_iteration(config), "task": config.task,
+            "preset": config.get("preset", ""), "git_commit": commit}
 
 
 def _steps_per_iteration(config) -> int:
@@ -176,7 +188,9 @@ def load(source: str | Path | None = None, task: str = "skate") -> Policy:
         if not (shipped / "policy.json").is_file():
             raise PolicyError(f"no shipped policy for task {task!r}; pass a run folder or a "
                               "policy folder")
-        return load_file(shipped)
+        policy = load_file(shipped)
+        policy.meta["source"] = f"shipped policy '{task}' (skaterl/assets/policies/{task})"
+        return policy
     path = Path(source)
     if (path / "config.json").is_file() and (path / "checkpoints").is_dir():
         return from_run(path)

@@ -277,8 +277,8 @@ class LeggedTask(Env):
     def metric_names(self) -> tuple[str, ...]:
         return (tuple(f"reward/{k}" for k in self._scales)
                 + ("command_speed", "speed", "speed_error", "left_foot_contact",
-                   "right_foot_contact", "left_swing", "left_clock_agreement", "terminated",
-                   "diverged", "torque_rms", "mech_power", "base_x", "base_y")
+                   "right_foot_contact", "left_swing", "left_clock_agreement", "reward_clipped",
+                   "terminated", "diverged", "torque_rms", "mech_power", "base_x", "base_y")
                 + tuple(self._task_metric_names()))
 
     def _task_metric_names(self) -> tuple[str, ...]:
@@ -352,6 +352,8 @@ class LeggedTask(Env):
                        right_foot_contact=in_contact[1].astype(jnp.float32),
                        left_swing=swing[0], terminated=terminated.astype(jnp.float32),
                        left_clock_agreement=(in_contact[0] == (swing[0] < 0)).astype(jnp.float32),
+                       reward_clipped=(sum(metrics[f"reward/{k}"] for k in terms) < 0).astype(
+                           jnp.float32),
                        diverged=diverged.astype(jnp.float32),
                        torque_rms=jnp.sqrt(jnp.mean(jnp.square(readings.actuator_force))),
                        mech_power=jnp.sum(jnp.abs(readings.actuator_force * readings.joint_vel)),

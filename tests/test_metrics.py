@@ -1,0 +1,30 @@
+"""Gait metrics of `skaterl eval` / `deploy-sim` on hand-built contact sequences."""
+
+import numpy as np
+
+from skaterl import metrics
+
+DT = 0.02
+
+
+def _clock(steps, swing_from, swing_to, period):
+    """+1 inside [swing_from, swing_to) of each period (steps), −1 elsewhere."""
+    t = np.arange(steps) % period
+    return np.where((t >= swing_from) & (t < swing_to), 1.0, -1.0)[None]
+
+
+def test_a_foot_that_follows_its_clock_agrees_everywhere_and_flies_the_whole_swing():
+    swing = _clock(175, 37, 87, 87)            # 0.75 s down, 1.0 s up, two cycles
+    contact = (swing < 0).astype(float)
+    assert metrics.clock_agreement(contact, swing).mean() == 1.0
+    total, longest = metrics.air_time_per_swing(contact, swing, np.ones_like(swing), DT)
+    np.testing.assert_allclose([total[0], longest[0]], [1.0, 1.0])
+
+
+def test_a_tapping_foot_agrees_half_the_time_and_flies_in_short_hops():
+    swing = _clock(175, 37, 87, 87)
+    contact = ((np.arange(175) // 2) % 2 == 0).astype(float)[None]   # 40 ms down, 40 ms up
+    agreement = metrics.clock_agreement(contact, swing).mean()
+    total, longest = metrics.air_time_per_swing(contact, swing, np.ones_like(swing), DT)
+    assert 0.4 < agreement < 0.6
+    assert 0.45 < total[0] < 0.55 and longest[0] <= 0.04 + 1e-9
