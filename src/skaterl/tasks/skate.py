@@ -39,7 +39,7 @@ SKATE_REWARD_SCALES = {
 # clock. Measured with scripted motions (`tasks.scripted`, `bench/reward_audit.py`), these
 # weights make a clock-following push earn the most per step; see docs/reward_audit.md.
 SKATE_CLOCK_SCALES = {
-    "gait_contact_force": 1.0,         # (choice) r10: one unit per foot ≈ a third of a tracking term
+    "gait_contact_force": 1.0,         # (choice) r10: a third of a tracking term per foot
     "gait_swing_speed": 1.0,           # (choice) r11
 }
 

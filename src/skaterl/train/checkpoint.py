@@ -93,6 +93,11 @@ def read_meta(path: Path) -> dict:
     return meta
 
 
+# Leaves recomputed on every step (a task's per-step metrics): a checkpoint written before a
+# metric was added or removed still resumes exactly.
+STEP_OUTPUTS = ".env_state.metrics["
+
+
 def load(path: Path, template, expect: dict, process_index: int = 0):
     """The checkpoint's arrays in the structure of `template`, after checking `expect`
     (e.g. task, observation size) against its meta and every leaf's shape and dtype."""
@@ -103,14 +108,18 @@ def load(path: Path, template, expect: dict, process_index: int = 0):
             raise CheckpointError(f"checkpoint {path} has {key} = {meta.get(key)!r}, this run "
                                   f"needs {value!r}")
     paths, leaves, treedef = _leaves(template)
-    if meta["paths"] != paths:
-        missing = sorted(set(paths) ^ set(meta["paths"]))
+    saved = {name: i for i, name in enumerate(meta["paths"])}
+    differ = sorted(set(paths) ^ set(saved))
+    if any(not name.startswith(STEP_OUTPUTS) for name in differ) or (
+            not differ and meta["paths"] != paths):
         raise CheckpointError(f"checkpoint {path} holds a different state layout "
-                              f"(first differing entry: {missing[0] if missing else 'order'})")
+                              f"(first differing entry: {differ[0] if differ else 'order'})")
     file = path / f"process_{process_index}.npz"
     try:
         with np.load(file, allow_pickle=False) as data:
-            arrays = [data[f"leaf_{i:05d}"] for i in range(len(leaves))]
+            # A per-step output the checkpoint predates starts as the template's value.
+            arrays = [data[f"leaf_{saved[name]:05d}"] if name in saved else np.asarray(want)
+                      for name, want in zip(paths, leaves)]
     except FileNotFoundError:
         raise CheckpointError(f"checkpoint {path} has no arrays for process {process_index}") from None
     except (zipfile.BadZipFile, KeyError, ValueError, OSError, EOFError) as e:

@@ -1,0 +1,45 @@
+"""Checkpoint layout checks: a per-step metric added or dropped since a checkpoint was written
+does not stop a resume; any other difference in the state is a clear error."""
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from flax import struct
+
+from skaterl.train import checkpoint as ckpt
+
+
+@struct.dataclass
+class EnvState:
+    obs: jnp.ndarray
+    metrics: dict
+
+
+@struct.dataclass
+class Carry:
+    env_state: EnvState
+    params: jnp.ndarray
+
+
+def _carry(metrics, obs_size=3):
+    return Carry(EnvState(jnp.arange(obs_size, dtype=jnp.float32),
+                          {k: jnp.float32(v) for k, v in metrics.items()}),
+                 jnp.ones(2, jnp.float32))
+
+
+def test_a_checkpoint_resumes_after_a_metric_was_added_or_dropped(tmp_path):
+    ckpt.save(tmp_path, 7, _carry({"speed": 1.5, "old": 2.0}), {"task": "skate"})
+    tree, meta = ckpt.load(tmp_path / "00000007", _carry({"speed": 0.0, "new": 0.0}),
+                           {"task": "skate"})
+    assert meta["iteration"] == 7
+    assert float(tree.env_state.metrics["speed"]) == 1.5          # kept from the checkpoint
+    assert float(tree.env_state.metrics["new"]) == 0.0            # the template's value
+    np.testing.assert_array_equal(tree.env_state.obs, [0, 1, 2])
+
+
+def test_any_other_layout_change_is_a_clear_error(tmp_path):
+    ckpt.save(tmp_path, 1, _carry({"speed": 1.5}), {"task": "skate"})
+    with pytest.raises(ckpt.CheckpointError, match="obs is float32"):
+        ckpt.load(tmp_path / "00000001", _carry({"speed": 0.0}, obs_size=4), {"task": "skate"})
+    with pytest.raises(ckpt.CheckpointError, match="task = 'skate', this run needs 'walk'"):
+        ckpt.load(tmp_path / "00000001", _carry({"speed": 0.0}), {"task": "walk"})
