@@ -27,10 +27,12 @@ SKATE_REWARD_SCALES = {
     "deck_linvel_tracking": 3.0,       # (choice) as the walking velocity term r1 it mirrors
     "deck_yaw_rate_tracking": 3.0,     # (choice) as the walking yaw-rate term r2
     "right_foot_speed_on_deck": 0.5,   # (choice) ≈ the 0.4 m/s ride worth one stance score
-    "right_foot_slip_on_deck": -5.0,   # (choice) 0.1 m/s of slip costs as much as 1 cm of
-                                       # base-height error (r17)
-    "right_foot_rotation_on_deck": -0.5,   # (choice) 5× the torso-rate term r4: a rocking foot
-                                           # on a 21 cm deck loses the board
+    # (choice) Slip and rocking of the right foot on the deck are heavy-tailed while the rider
+    # learns to stand. At −5 / −0.5 they were 70 % of the penalties after 11M steps, and the
+    # clip at 0 supplied most of the reward (mean 0.098 per step against an unclipped 0.014),
+    # so a wobbling rider got 0 rather than less (docs/reward_audit.md, "In training").
+    "right_foot_slip_on_deck": -2.0,   # 0.1 m/s of slip costs 0.4 cm² of base-height error
+    "right_foot_rotation_on_deck": -0.1,   # as the torso-rate term r4
     "left_foot_air_time": 10.0,        # (choice) a 1.0 s swing earns +0.1 per cycle, each tap
                                        # under 0.1 s costs ~0.08 (×dt, at touchdown)
 }
