@@ -40,7 +40,7 @@ def main() -> None:
         for ax, (key, title) in zip(axes, KEYS):
             points = [(r["env_steps"] / 1e6, r[key]) for r in rows if key in r]
             if points:
-                ax.plot(*zip(*points), marker=".", label=label)
+                ax.plot(*zip(*points), marker=".", label=label, color=f"C{i}")
             ax.set_title(title, fontsize=9)
             ax.set_xlabel("env steps (M)")
     axes[0].legend(fontsize=8)
