@@ -106,7 +106,7 @@ def test_commands_name_the_path_and_the_speed_range_they_were_given(tmp_path, ca
     assert "/etc/passwd is not a policy" in capsys.readouterr().err
     assert cli.main(["eval", "--speeds", "0.5", "1.5", "--episodes", "1"]) == 2
     err = capsys.readouterr().err
-    assert "speed 1.5 m/s is outside the skate policy's command range: 0.0…1.0 m/s" in err
+    assert "speed 1.5 m/s is outside the skate policy's command range: 0.15…1.05 m/s" in err
     assert cli.main(["train", "--num-processes", "2", "--process-id", "2"]) == 2
     err = capsys.readouterr().err
     assert "--process-id: 2 is not allowed: must be < --num-processes (2)" in err
