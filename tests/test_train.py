@@ -267,3 +267,13 @@ def test_a_checkpoint_counts_only_once_every_process_has_written_its_part(tmp_pa
     assert sorted(p.name for p in (tmp_path / "00000002").iterdir()) == [
         "meta.json", "process_0.npz", "process_1.npz"]
     assert not list(tmp_path.glob(".tmp-*"))
+
+
+
+@pytest.mark.parametrize("preset", ["paper", "cpu"])
+def test_the_skate_discount_horizon_outlasts_the_swing(preset):
+    """1/(1 − γ) control steps must outlast the 1.0 s swing, or a fall that follows a lifted
+    foot is discounted away before the policy that lifted it pays for it."""
+    config = train.make_config("skate", preset)
+    horizon_s = config.env.ctrl_dt / (1.0 - config.ppo.discounting)
+    assert horizon_s > config.env.gait.single_support + config.env.gait.double_support

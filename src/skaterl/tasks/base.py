@@ -69,6 +69,9 @@ class LeggedTask(Env):
 
     name: str
     scene_name: str
+    # PPO's discount γ: its horizon 1/(1 − γ) should span the consequences of one gait
+    # segment. 0.97 (Barkour, Playground) is 33 steps = 0.66 s at 50 Hz, a walking step.
+    discounting: float = 0.97
 
     @classmethod
     def default_config(cls) -> ml_collections.ConfigDict:

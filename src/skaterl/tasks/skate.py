@@ -91,6 +91,11 @@ def default_config() -> ml_collections.ConfigDict:
 class Skate(LeggedTask):
     name = "skate"
     scene_name = "skate"
+    # (choice) γ = 0.99: a 100-step (2 s) horizon spans the 1.75 s push cycle. At 0.97 (0.66 s)
+    # a fall that follows a lifted foot 1–1.5 s later is discounted to a quarter: after 8M steps
+    # the rider lifted its left foot early, leaned over the board and fell at the end of each
+    # swing (docs/reward_audit.md, "Discount").
+    discounting = 0.99
 
     @classmethod
     def default_config(cls) -> ml_collections.ConfigDict:

@@ -25,7 +25,7 @@ def _ppo(**changes) -> dict:
         "batch_size": 256,
         "num_minibatches": 32,
         "num_updates_per_batch": 4,
-        "discounting": 0.97,
+        "discounting": 0.97,            # the task's own (`Task.discounting`) in the presets
         "gae_lambda": 0.95,
         "learning_rate": 3e-4,
         "entropy_cost": 1e-2,
@@ -54,15 +54,17 @@ def make_config(task: str = "skate", preset: str = "cpu") -> ml_collections.Conf
     if preset not in PRESETS:
         raise ValueError(f"unknown preset {preset!r}; choose one of {', '.join(PRESETS)}")
     env = tasks.default_config(task)
+    discounting = tasks.task_class(task).discounting
     if preset == "paper":      # one GPU, the papers' scale
-        backend, ppo, run = "mjx", _ppo(), _run(eval_every=100)
+        backend, ppo, run = "mjx", _ppo(discounting=discounting), _run(eval_every=100)
     elif preset == "cpu":      # a few CPU cores, hours; C MuJoCo physics
         backend = "cpu"
         # 256 worlds: where `mujoco.rollout` on 2 cores reaches its ceiling. Value net 3 × 256 and
         # 2 epochs (Brax's default) keep SGD below a fifth of an iteration on a CPU
         # (`skaterl bench-train`); the policy keeps the paper's 4 × 128.
-        ppo = _ppo(num_timesteps=30_000_000, num_envs=256, num_minibatches=8,
-                   num_updates_per_batch=2, value_hidden_layer_sizes=(256, 256, 256))
+        ppo = _ppo(num_timesteps=100_000_000, num_envs=256, num_minibatches=8,
+                   num_updates_per_batch=2, value_hidden_layer_sizes=(256, 256, 256),
+                   discounting=discounting)
         run = _run(eval_every=20, num_eval_envs=32, eval_length=500)
     else:                      # a minute: tests and a first look
         backend = "cpu"
