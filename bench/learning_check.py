@@ -42,7 +42,7 @@ if __name__ == "__main__":
     summary = summarise(args.run)
     args.out.mkdir(parents=True, exist_ok=True)
     name = args.run.name
-    plots.training_curves(args.run / "metrics.jsonl", args.out / f"{name}.png")
+    plots.training_curves(args.run / "metrics.jsonl", args.out / f"{name}.png", KEYS[2:])
     (args.out / f"{name}.json").write_text(json.dumps(summary, indent=1))
     print(f"{summary['iterations']} iterations, {summary['env_steps']:,} env steps in "
           f"{summary['wall_s'] / 60:.0f} min ({summary['steps_per_s']:,.0f} steps/s)")

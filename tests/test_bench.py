@@ -17,8 +17,6 @@ def test_backends_bench_writes_rows_and_ratios_for_the_skate_scene(tmp_path):
                        min_physics_steps=0, out=out, log=lambda *_: None)
     assert json.loads(out.read_text()) == json.loads(json.dumps(result))
     assert [(r["backend"], r["batch"]) for r in result["rows"]] == [("ceiling", 4), ("cpu", 4)]
-    row = result["rows"][1]
-    assert row["physics_steps_per_s"] == pytest.approx(4 * row["control_steps_per_s"])  # 20 ms
     assert result["ratios"][0]["cpu_over_ceiling"] > 0
     assert "cpu_over_mjx" not in result["ratios"][0]
 
@@ -33,7 +31,6 @@ def test_backends_bench_times_a_baseline_model_beside_the_scene_per_20_ms_contro
     assert (result["n_substeps"], result["baseline_n_substeps"]) == (4, 5)
     rows = {(r["model"], r["backend"]): r for r in result["rows"]}
     base = rows[("baseline", "cpu")]
-    assert base["physics_steps_per_s"] == pytest.approx(5 * base["control_steps_per_s"])
     ratio = result["ratios"][0]["cpu_over_baseline"]
     assert ratio == pytest.approx(rows[("scene", "cpu")]["control_steps_per_s"]
                                   / base["control_steps_per_s"])
@@ -61,8 +58,11 @@ def test_train_bench_splits_an_iteration_into_physics_and_the_rest(tmp_path):
     result = bench_train.run("skate", "smoke", iterations=1, out=tmp_path / "t.json",
                              log=lambda *_: None)
     shares = result["time_shares"]
-    assert sum(shares.values()) == pytest.approx(1.0)
-    assert set(result["env_steps_per_s"]) == {"physics", "task", "collect", "ppo"}
+    rates = result["env_steps_per_s"]
+    assert set(rates) == {"physics", "task", "collect", "ppo"}
+    # An iteration acts and then learns: slower per env step than acting alone or physics alone.
+    assert rates["ppo"] < rates["collect"] and rates["ppo"] < rates["physics"]
+    assert 0 < shares["physics at the held-pose rate"] < 1
     assert result["physics_inside_ppo_steps_per_s"] > result["env_steps_per_s"]["ppo"]
     assert 0 < result["ppo_over_physics_inside_ppo"] < 1
     assert "physics: the policy's states cost more" in shares

@@ -49,7 +49,8 @@ def test_policy_from_a_run_acts_like_brax_deterministic_inference(smoke_run, smo
         count=jnp.ones(()), mean=jnp.asarray(smoke_policy.obs_mean),
         summed_variance=jnp.zeros(54), std=jnp.asarray(smoke_policy.obs_std))
     params = {"params": {f"hidden_{i}": {"kernel": jnp.asarray(w), "bias": jnp.asarray(b)}
-                         for i, (w, b) in enumerate(zip(smoke_policy.kernels, smoke_policy.biases))}}
+                         for i, (w, b) in enumerate(zip(smoke_policy.kernels,
+                                                        smoke_policy.biases))}}
     act = brax_policy((normalizer, params), deterministic=True)
     obs = np.random.default_rng(0).normal(size=(32, 54)).astype(np.float32)
     want = np.asarray(act(jnp.asarray(obs), jax.random.PRNGKey(0))[0])
@@ -79,20 +80,85 @@ def test_saved_policy_folder_loads_back_identically(smoke_policy, exported):
     np.testing.assert_array_equal(again.act(obs), smoke_policy.act(obs))
 
 
-def test_plain_mujoco_observation_equals_the_tasks(smoke_policy):
-    config = task_config.disable_randomness(tasks.default_config("skate"))
-    config.reset.joint_noise = 0.0
-    config.reset.random_phase = False
-    config.command.lin_vel_x = (0.5, 0.5)
+# Per unit group: the JAX task computes in float32, the runner in float64 from the same state
+# (measured worst over the episode: positions 1.2e-7, velocities 4.8e-7, clock 1.3e-5 as the
+# float32 phase accumulates, command 4e-9, last action 0).
+PARITY_TOLERANCE = {"position": 1e-6, "velocity": 5e-6, "clock": 5e-5, "command": 1e-7,
+                    "action": 0.0}
+# Per-step metrics, relative to max(1, |value|); the swing indicator (the clock through its
+# smooth edges) 6e-5, every other metric under 2e-7.
+METRIC_TOLERANCE, SWING_TOLERANCE = 1e-6, 2e-4
+
+
+def _parity_setup():
+    """The shipped skate policy and a quiet skate config that never ends an episode early
+    (so 5 s of riding, standing and falling are all compared) and steers to a 0.1 rad heading."""
+    shipped = policy.load(None)
+    config = task_config.disable_randomness(task_config.with_defaults(
+        shipped.meta["env_config"], tasks.default_config("skate")))
+    config.reset.joint_noise, config.reset.random_phase = 0.0, False
+    config.heading.target_offset = (0.1, 0.1)
+    config.termination.update(min_base_height=-10.0, max_tilt=10.0, joint_limit_margin=10.0)
+    config.on_deck.max_off_time = 100.0
+    shipped.meta = {**shipped.meta, "env_config": json.loads(config.to_json())}
+    return shipped, config
+
+
+def test_deploy_runner_builds_the_tasks_observation_clock_and_metrics_over_5s():
+    """5 s of the JAX skate task under the shipped policy; after every control step the deploy
+    runner is given the same physics state and builds its observation, clock, command and
+    per-step metrics with its own numpy calls of the task's functions."""
+    shipped, config = _parity_setup()
     env = tasks.make("skate", config)
-    state = env.reset(jax.random.PRNGKey(0))
-    runner = deploy.Runner(smoke_policy, sim_dt=0.004, command=(0.5, 0.0, 0.0))
-    np.testing.assert_allclose(runner.observation(), np.asarray(state.obs), atol=1e-5)
-    action = jnp.asarray(smoke_policy.act(np.asarray(state.obs)))
-    state = env.step(state, action)
-    runner.step()
-    # one control step later: same physics up to the backend's cold solver start
-    np.testing.assert_allclose(runner.observation(), np.asarray(state.obs), atol=0.05)
+    reset, step = jax.jit(env.reset), jax.jit(env.step)
+    command = np.array([0.5, 0.0, 0.0])
+    state = reset(jax.random.PRNGKey(0), jnp.asarray(command))
+    runner = deploy.Runner(shipped, sim_dt=config.sim_dt, command=tuple(command),
+                           episode={"heading_target": 0.1})
+    parts = env.task.observation_parts()
+    worst = {group: 0.0 for group in PARITY_TOLERANCE}
+    worst_metric, on_deck_seen = {}, set()
+    steps = int(round(5.0 / env.dt))
+    for k in range(steps + 1):
+        obs, start = np.asarray(state.obs), 0
+        for part in parts:
+            sl = slice(start, start + part.size)
+            start += part.size
+            err = float(np.max(np.abs(runner.observation()[sl] - obs[sl])))
+            worst[part.group] = max(worst[part.group], err)
+        if k == steps:
+            break
+        action = np.clip(shipped.act(obs), -1.0, 1.0)
+        state = step(state, jnp.asarray(action))
+        m = state.pipeline_state.measurements
+        runner.data.qpos[:], runner.data.qvel[:] = np.asarray(m.qpos), np.asarray(m.qvel)
+        runner.data.sensordata[:] = np.asarray(m.sensordata)
+        record = runner.update(np.asarray(action, np.float64))
+        on_deck_seen.add(record["right_foot_on_deck"])
+        for name in record:
+            if name in state.metrics:
+                want = float(state.metrics[name])
+                worst_metric[name] = max(worst_metric.get(name, 0.0),
+                                         abs(record[name] - want) / max(1.0, abs(want)))
+        assert float(state.done) == 0.0
+    assert all(worst[g] <= tol for g, tol in PARITY_TOLERANCE.items()), worst
+    assert set(worst_metric) >= {"deck_speed", "right_foot_on_deck", "left_swing", "speed",
+                                 "left_foot_contact", "heading", "torque_rms"}
+    assert worst_metric.pop("left_swing") <= SWING_TOLERANCE
+    assert max(worst_metric.values()) <= METRIC_TOLERANCE, worst_metric
+    assert on_deck_seen == {0.0, 1.0}                # it stood on the deck, then fell off
+    np.testing.assert_allclose(runner.info["command"], np.asarray(state.info["command"]),
+                               atol=1e-6)             # steered to the heading alike
+    assert abs(runner.info["command"][2]) > 0.01
+
+
+def test_eval_on_slippery_ground_moves_the_deck_differently(smoke_policy):
+    traces = {}
+    for mu in (0.6, 1.0):
+        _, _, records, _, _ = evaluate.run_batch(smoke_policy, (0.6,), 1, 0.6,
+                                                 {"friction": mu})
+        traces[mu] = records["deck_x"][0]
+    assert np.max(np.abs(traces[0.6] - traces[1.0])) > 1e-4
 
 
 def _all_finite(row) -> bool:

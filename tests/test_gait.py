@@ -4,10 +4,11 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from skaterl import tasks
 from skaterl.tasks import gait
 
-SKATE = gait.skate_schedule()
-WALK = gait.walk_schedule()
+SKATE = tasks.task_class("skate").gait_schedule(tasks.default_config("skate"))
+WALK = tasks.task_class("walk").gait_schedule(tasks.default_config("walk"))
 
 
 def _at(schedule, seconds):

@@ -19,8 +19,6 @@ def test_tracking_is_one_on_target_and_exp_minus_one_at_sigma():
     off = jnp.array([0.5 + np.sqrt(sigma), 0.0])
     assert f(R.linvel_tracking(jnp.array([0.5, 0.0]), off, sigma)) == pytest.approx(np.exp(-1))
     assert f(R.yaw_rate_tracking(0.2, 0.2 + np.sqrt(sigma), sigma)) == pytest.approx(np.exp(-1))
-    assert f(R.deck_linvel_tracking(jnp.array([1.0, 0.0]), jnp.array([1.0, 0.0]), sigma)) == 1.0
-    assert f(R.deck_yaw_rate_tracking(0.0, 0.5, sigma)) == pytest.approx(np.exp(-1))
 
 
 def test_deck_slip_is_zero_when_foot_rides_with_deck_and_grows_quadratically():
@@ -35,7 +33,8 @@ def test_deck_slip_is_zero_when_foot_rides_with_deck_and_grows_quadratically():
 def test_foot_rotation_on_deck_compares_roll_pitch_rates_only():
     deck = jnp.array([0.3, -0.2])
     assert f(R.right_foot_rotation_on_deck(deck, deck)) == 0.0
-    assert f(R.right_foot_rotation_on_deck(deck, deck + jnp.array([0.0, 0.5]))) == pytest.approx(0.25)
+    rocking = deck + jnp.array([0.0, 0.5])
+    assert f(R.right_foot_rotation_on_deck(deck, rocking)) == pytest.approx(0.25)
 
 
 def test_right_foot_speed_pays_only_on_deck_and_is_capped():

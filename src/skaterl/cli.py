@@ -17,7 +17,7 @@ from skaterl.tasks import TASKS
 SCENES = ("stand", "skate", "board")
 BACKENDS = ("cpu", "mjx", "warp")
 PRESETS = ("paper", "cpu", "smoke")
-SPEEDS = [0.2, 0.4, 0.6, 0.8, 1.0]
+SPEEDS = list(skaterl.EVAL_SPEEDS)
 
 
 def _number(cast, low: float, *, above: bool = False, unit: str = ""):
@@ -151,14 +151,13 @@ def _train(args) -> int:
 
 
 def _conditions(args) -> dict:
-    names = ("friction", "grip", "board_mass", "truck_stiffness", "shove")
-    return {n: getattr(args, n) for n in names if getattr(args, n) is not None}
+    return {n: getattr(args, n) for n in skaterl.EVAL_CONDITIONS if getattr(args, n) is not None}
 
 
 def _eval(args) -> int:
     from pathlib import Path
 
-    from skaterl import evaluate, metrics, plots, policy
+    from skaterl import evaluate, metrics, plots, policy, tasks
     pol = policy.load(args.policy, task=args.task)
     _check_policy_args(pol, args.speeds, args.seconds)
     out = Path(args.out) if args.out else (
@@ -166,9 +165,11 @@ def _eval(args) -> int:
         else Path("out/eval"))
     result = evaluate.evaluate(pol, tuple(args.speeds), args.episodes, args.seconds,
                                _conditions(args), args.backend, args.seed, out)
-    print(metrics.format_table(result["task"], result["rows"]))
+    task = tasks.task_class(result["task"])
+    print(metrics.format_table(task.table_columns, result["rows"]))
     if args.policy and Path(args.policy, "metrics.jsonl").is_file():
-        plots.training_curves(Path(args.policy, "metrics.jsonl"), out / "training_curves.png")
+        plots.training_curves(Path(args.policy, "metrics.jsonl"), out / "training_curves.png",
+                              task.key_metrics)
     print(f"wrote {out / 'metrics.json'} and plots in {out}")
     return 0
 
@@ -204,13 +205,13 @@ def _deploy_sim(args) -> int:
     import json
     from pathlib import Path
 
-    from skaterl import deploy, metrics
+    from skaterl import deploy, metrics, tasks
     _check_policy_args(deploy.load_any(args.policy), args.speeds, args.seconds)
     result = deploy.deploy_sim(args.policy, tuple(args.speeds), args.seconds, args.sim_dt,
                                args.episodes, args.seed)
     print(f"plain MuJoCo, physics {1 / args.sim_dt:.0f} Hz, control "
           f"{1 / result['ctrl_dt']:.0f} Hz, {args.episodes} × {args.seconds:.0f} s per speed")
-    print(metrics.format_table(result["task"], result["rows"]))
+    print(metrics.format_table(tasks.task_class(result["task"]).table_columns, result["rows"]))
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(json.dumps(result, indent=1))

@@ -48,7 +48,7 @@ class StandReport:
 
 def robot_weight() -> float:
     model = scene.load("skate").model
-    return float(model.body_subtreemass[model.body("base_link").id] * 9.81)
+    return float(model.body_subtreemass[model.body("base_link").id] * -model.opt.gravity[2])
 
 
 def _in_contact(model, data, geom_a: int, geom_b: int) -> bool:

@@ -2,25 +2,26 @@
 the way a robot loop runs it: a fine physics step (default 1 kHz) under a 50 Hz controller
 that reads sensors, builds the observation, runs the policy and holds the servo targets.
 
-The observation is built with the same frame functions the JAX task uses
-(`skaterl.tasks.frames`); `tests/test_deploy.py` checks both give the same vector.
+Readings, observation, gait clock, command steering, termination and per-step metrics are the
+task declaration's own `xp` functions (`skaterl.tasks.task.Task`), called here with numpy as
+the JAX task calls them with jax.numpy; `tests/test_deploy.py` compares both over an episode.
 """
 
 from __future__ import annotations
 
 import copy
 import dataclasses
-import types
 from pathlib import Path
 
+import ml_collections
 import mujoco
 import numpy as np
 
+from skaterl import EVAL_SPEEDS, tasks
 from skaterl.models import scene as scenes
-from skaterl.specs import skateboard as board
-from skaterl.tasks import frames
-
-SCENE_OF_TASK = {"walk": "stand", "skate": "skate"}
+from skaterl.specs import reemc
+from skaterl.tasks import gait
+from skaterl.tasks.task import SensorIndex
 
 
 class OnnxPolicy:
@@ -32,7 +33,8 @@ class OnnxPolicy:
         import onnxruntime
         path = Path(path)
         try:
-            self.session = onnxruntime.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+            self.session = onnxruntime.InferenceSession(str(path),
+                                                        providers=["CPUExecutionProvider"])
         except Exception as e:   # onnxruntime raises its own exception types
             raise ValueError(f"{path} is not a loadable ONNX model: {e}") from None
         sidecar = path.with_suffix(".json")
@@ -59,23 +61,6 @@ def load_any(source):
     return policy.load(source)
 
 
-def _config(meta):
-    """The task config saved with the policy, with attribute access."""
-    def ns(d):
-        return types.SimpleNamespace(**{k: ns(v) if isinstance(v, dict) else v
-                                        for k, v in d.items()})
-    return ns(meta["env_config"])
-
-
-def _swing_window(meta) -> tuple[float, float] | None:
-    """Left foot's swing window (fraction of the cycle) from the saved gait."""
-    g, period = meta["gait"], meta["gait_period"]
-    if meta["task"] == "skate":
-        return g["double_support"] / period, 1.0
-    step = g["double_support"] + g["single_support"]
-    return step / period, (step + g["single_support"]) / period
-
-
 @dataclasses.dataclass
 class Runner:
     """One world in plain MuJoCo driven by `policy` at the policy's control rate."""
@@ -84,130 +69,91 @@ class Runner:
     sim_dt: float = 0.001
     command: tuple[float, float, float] = (0.5, 0.0, 0.0)
     phase: float = 0.0
-    heading_target: float = 0.0     # rad; the yaw-rate command steers towards it (skate)
+    episode: dict | None = None     # the task's episode state to start from (e.g. skate's
+                                    # heading_target); None: the task's nominal start
     seed: int | None = None         # None: the home pose; else joint noise and a random phase
 
     def __post_init__(self):
         meta = self.policy.meta
-        self.meta, self.task = meta, meta["task"]
-        self.config = _config(meta)
+        self.meta = meta
+        self.config = ml_collections.ConfigDict(meta["env_config"])
         n = round(meta["ctrl_dt"] / self.sim_dt)
         if n < 1 or abs(n * self.sim_dt - meta["ctrl_dt"]) > 1e-9:
             raise ValueError(f"sim_dt = {self.sim_dt} s must divide the control step "
                              f"{meta['ctrl_dt']} s")
         self.n_substeps = n
-        self.model = copy.deepcopy(scenes.load(SCENE_OF_TASK[self.task]).model)
+        task = tasks.task_class(meta["task"])
+        self.model = copy.deepcopy(scenes.load(task.scene).model)
         self.model.opt.timestep = self.sim_dt
         self.data = mujoco.MjData(self.model)
         m = self.model
-        self._sensor = {m.sensor(i).name: slice(m.sensor_adr[i], m.sensor_adr[i] + m.sensor_dim[i])
-                        for i in range(m.nsensor)}
-        joints = [m.joint(name) for name in meta["joint_names"]]
-        self._qpos = np.array([j.qposadr[0] for j in joints])
-        self._qvel = np.array([j.dofadr[0] for j in joints])
+        self.index = SensorIndex.of(m)
         self._ctrl = np.array([m.actuator(name.removesuffix("_joint")).id
                                for name in meta["joint_names"]])
-        self.default_pose = np.asarray(meta["default_pose"])
-        self.window = _swing_window(meta)
+        weight = float(m.body_subtreemass[m.body(reemc.BASE_LINK.name).id] * -m.opt.gravity[2])
+        self.task = task(self.config, np.asarray(meta["default_pose"]),
+                         np.asarray(meta["joint_low"]), np.asarray(meta["joint_high"]), weight)
+        self.default_pose = self.task.default_pose
         self.reset()
 
-    def s(self, name):
-        return self.data.sensordata[self._sensor[name]]
+    @property
+    def time_phase(self) -> float:
+        return float(self.info["phase"])
+
+    def readings(self):
+        d = self.data
+        return self.task.read(self.index, d.qpos, d.qvel, d.sensordata, np)
 
     def reset(self):
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("home").id)
-        self.time_phase = self.phase
+        phase = self.phase
         if self.seed is not None:
             rng = np.random.default_rng(self.seed)
             noise = self.config.reset.joint_noise
-            self.data.qpos[self._qpos] += rng.uniform(-noise, noise, len(self._qpos))
-            self.time_phase = float(rng.uniform())
+            self.data.qpos[self.index.qpos] += rng.uniform(-noise, noise, len(self.index.qpos))
+            phase = float(rng.uniform())
         mujoco.mj_forward(self.model, self.data)
-        self.last_action = np.zeros(self.meta["action_size"])
-        self.off_deck_steps = 0
-        self.command = np.array(self.command, float)
+        self.info = {**self.task.episode_state(np), **(self.episode or {}),
+                     "command": np.array(self.command, float), "phase": np.float64(phase),
+                     "last_action": np.zeros(self.meta["action_size"])}
+        self.obs = self._observe(self.readings())
 
-    def _steer(self):
-        """The task's heading command: the yaw-rate command from the deck's heading error."""
-        heading = getattr(self.config, "heading", None)
-        if self.task != "skate" or heading is None:
-            return
-        _, _, deck_yaw = frames.roll_pitch_yaw(self.s(f"{board.DECK_SITE}_framequat"), np)
-        self.command[2] = frames.heading_yaw_rate_command(
-            self.heading_target, deck_yaw, heading.gain, heading.max_yaw_rate, np)
+    def _observe(self, readings) -> np.ndarray:
+        return np.asarray(self.task.observe(readings, self.info, None, np), np.float32)
 
-    # -- observation (mirrors LeggedTask._observe without noise) --------------------------
     def observation(self) -> np.ndarray:
-        self._steer()
-        d, scales = self.data, self.meta["obs_scales"]
-        quat = self.s("imu_framequat")
-        _, _, yaw = frames.roll_pitch_yaw(quat, np)
-        angle = 2 * np.pi * self.time_phase
-        parts = [np.array([self.s("imu_gyro")[2] * scales["yaw_rate"]]),
-                 frames.projected_gravity(quat, np),
-                 np.asarray(self.command) * np.asarray(scales["command"]),
-                 d.qpos[self._qpos] - self.default_pose, d.qvel[self._qvel], self.last_action,
-                 np.array([np.sin(angle), np.cos(angle)])]
-        if self.task == "skate":
-            site = board.DECK_SITE
-            parts += [frames.to_heading(self.s(f"{site}_framepos") - d.qpos[:3], yaw, np),
-                      frames.to_heading(self.s(f"{site}_framelinvel"), yaw, np),
-                      frames.to_heading(self.s(f"{site}_frameangvel"), yaw, np)]
-        return np.concatenate(parts).astype(np.float32)
+        """What the policy sees next."""
+        return self.obs
 
     # -- one control step ---------------------------------------------------------------
     def step(self) -> dict:
-        obs = self.observation()
-        action = np.clip(np.asarray(self.policy.act(obs), np.float64), -1.0, 1.0)
+        action = np.clip(np.asarray(self.policy.act(self.obs), np.float64), -1.0, 1.0)
         targets = np.clip(self.default_pose + self.meta["action_scale"] * action,
                           self.meta["joint_low"], self.meta["joint_high"])
         self.data.ctrl[self._ctrl] = targets
         for _ in range(self.n_substeps):
             mujoco.mj_step(self.model, self.data)
-        self.last_action = action
-        self.time_phase = (self.time_phase + self.meta["ctrl_dt"] / self.meta["gait_period"]) % 1
-        return self._record()
+        return self.update(action)
 
-    def _record(self) -> dict:
-        d, c = self.data, self.config
-        quat = self.s("imu_framequat")
-        _, _, yaw = frames.roll_pitch_yaw(quat, np)
-        gravity = frames.projected_gravity(quat, np)
-        force = {side: float(self.s(f"{side}_foot_touch")[0]) for side in ("left", "right")}
-        tau = np.array([self.s(f"{j.removesuffix('_joint')}_force")[0]
-                        for j in self.meta["joint_names"]])
-        q = d.qpos[self._qpos]
-        start, end = self.window
-        rec = {"command_speed": self.command[0],
-               "speed": frames.to_heading(self.s("com_linvel"), yaw, np)[0],
-               "left_foot_contact": float(force["left"] > c.contact_force),
-               "right_foot_contact": float(force["right"] > c.contact_force),
-               "left_swing": 1.0 if start <= self.time_phase < end else -1.0,
-               "torque_rms": float(np.sqrt(np.mean(tau ** 2))),
-               "mech_power": float(np.sum(np.abs(tau * d.qvel[self._qvel]))),
-               "base_x": float(d.qpos[0]), "base_y": float(d.qpos[1]),
-               "base_z": float(d.qpos[2]), "joint_torques": tau}
-        fell = bool(frames.fallen(d.qpos[2], gravity, q, np.asarray(self.meta["joint_low"]),
-                                  np.asarray(self.meta["joint_high"]), c.termination, np))
-        if self.task == "skate":
-            site = board.DECK_SITE
-            pos, dquat = self.s(f"{site}_framepos"), self.s(f"{site}_framequat")
-            linvel, angvel = self.s(f"{site}_framelinvel"), self.s(f"{site}_frameangvel")
-            on = bool(frames.sole_on_deck(self.s("right_sole_framepos"), force["right"], pos,
-                                          dquat, c.on_deck, c.contact_force, np))
-            flat = bool(frames.sole_flat_on_deck(self.s("right_sole_framequat"), dquat,
-                                                 c.on_deck.flat_tolerance, np))
-            _, _, deck_yaw = frames.roll_pitch_yaw(dquat, np)
-            self.off_deck_steps = 0 if on else self.off_deck_steps + 1
-            fell = fell or self.off_deck_steps > round(c.on_deck.max_off_time / c.ctrl_dt)
-            rec.update(deck_speed=frames.to_heading(linvel, deck_yaw, np)[0],
-                       right_foot_on_deck=float(on), right_foot_flat=float(on and flat),
-                       right_foot_slip=float(np.linalg.norm(linvel[:2]
-                                                            - self.s("right_sole_framelinvel")[:2])),
-                       heading=float(deck_yaw), deck_yaw_rate=float(angvel[2]),
-                       deck_x=float(pos[0]), deck_y=float(pos[1]))
-        rec["done"] = float(fell or not np.all(np.isfinite(d.qpos)))
-        return rec
+    def update(self, action) -> dict:
+        """The task's clock, command, termination and metrics after a control step that ended
+        in the current `data` (as `LeggedTask.score`), and the next observation."""
+        task, info = self.task, dict(self.info)
+        r = self.readings()
+        info["phase"] = gait.advance(info["phase"], task.dt, task.schedule.period, np)
+        info["command"] = task.steer(r, info, np)
+        swing = gait.indicators(task.schedule, info["phase"], np)
+        in_contact = r.foot_force > self.config.contact_force
+        ended, updates = task.task_termination(r, info, np)
+        info.update(updates, last_action=action)
+        fell = bool(task.fell(r, np) | ended) or not np.all(np.isfinite(self.data.qpos))
+        record = {k: float(v) for k, v in task.step_metrics(r, info, in_contact, swing,
+                                                            np).items()}
+        record.update(base_z=float(self.data.qpos[2]), joint_torques=np.array(r.actuator_force),
+                      done=float(fell))
+        self.info = info
+        self.obs = self._observe(r)
+        return record
 
     def run(self, seconds: float, on_step=None) -> dict[str, np.ndarray]:
         """Steps until `seconds` or termination; per-step records stacked over time."""
@@ -227,7 +173,7 @@ def _padded(trace: dict, steps: int) -> dict:
             for k, v in trace.items() if v.ndim == 1}
 
 
-def deploy_sim(source, speeds=(0.2, 0.4, 0.6, 0.8, 1.0), seconds=20.0, sim_dt=0.001,
+def deploy_sim(source, speeds=EVAL_SPEEDS, seconds=20.0, sim_dt=0.001,
                episodes: int = 1, seed: int = 0):
     """The eval metrics of `source` (a policy.onnx or policy folder) in plain MuJoCo:
     `episodes` per speed; one episode starts from the home pose, more start from seeded joint
@@ -244,10 +190,9 @@ def deploy_sim(source, speeds=(0.2, 0.4, 0.6, 0.8, 1.0), seconds=20.0, sim_dt=0.
             runner = Runner(policy, sim_dt=sim_dt, command=(speed, 0.0, 0.0), seed=start)
             traces.append(_padded(runner.run(seconds), steps))
         records = {k: np.stack([t[k] for t in traces]) for k in traces[0]}
-        done = records["done"]
-        alive, terminated = metrics.alive_mask(done)
-        rows[f"{speed:.2f}"] = metrics.episode_metrics(meta["task"], records, alive, terminated,
-                                                       meta["ctrl_dt"], meta["gait_period"])
+        alive, terminated = metrics.alive_mask(records["done"])
+        rows[f"{speed:.2f}"] = runner.task.episode_metrics(records, alive, terminated,
+                                                           meta["ctrl_dt"])
     return {"task": meta["task"], "sim_dt": sim_dt, "ctrl_dt": meta["ctrl_dt"],
             "seconds": seconds, "episodes_per_speed": episodes, "seed": seed, "rows": rows}
 

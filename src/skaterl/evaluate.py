@@ -17,18 +17,17 @@ import jax.numpy as jnp
 import ml_collections
 import numpy as np
 
-from skaterl import metrics, sim, tasks
+from skaterl import EVAL_CONDITIONS, EVAL_SPEEDS, metrics, sim, tasks
+from skaterl.models import scene
 from skaterl.policy import Policy
+from skaterl.specs import skateboard as board
 from skaterl.tasks import config as task_config
 
-CONDITIONS = ("friction", "grip", "board_mass", "truck_stiffness", "shove")
-
-
 def eval_config(policy: Policy, seconds: float, conditions: dict) -> ml_collections.ConfigDict:
-    unknown = sorted(set(conditions) - set(CONDITIONS))
+    unknown = sorted(set(conditions) - set(EVAL_CONDITIONS))
     if unknown:
         raise ValueError(f"unknown eval condition {unknown[0]!r}; choose from "
-                         f"{', '.join(CONDITIONS)}")
+                         f"{', '.join(EVAL_CONDITIONS)}")
     config = task_config.disable_randomness(task_config.with_defaults(
         policy.meta["env_config"], tasks.default_config(policy.meta["task"])))
     config.episode_length = int(round(seconds / config.ctrl_dt))
@@ -39,8 +38,8 @@ def eval_config(policy: Policy, seconds: float, conditions: dict) -> ml_collecti
     dr = config.domain_randomization
     if "friction" in conditions or "grip" in conditions:
         dr.friction.enabled = True
-        ground = conditions.get("friction", 1.0)       # the scene's nominal floor μ
-        grip = conditions.get("grip", 1.5)             # and grip-tape μ
+        ground = conditions.get("friction", scene.FLOOR_FRICTION)
+        grip = conditions.get("grip", board.DEFAULT.grip_tape_friction)
         dr.friction.ground, dr.friction.grip_tape = (ground, ground), (grip, grip)
         dr.friction.wheel_rolling_scale = (1.0, 1.0)
     for name in ("board_mass", "truck_stiffness"):
@@ -70,16 +69,9 @@ def run_batch(policy: Policy, speeds, episodes: int, seconds: float, conditions=
                            for j in policy.meta["joint_names"]])
     first = np.arange(len(speeds)) * episodes
 
-    def observe_with(state, cmd):
-        info = {**state.info, "command": cmd}
-        return state.replace(info=info)
-
     @jax.jit
     def rollout(key):
-        state = jax.vmap(env.reset)(jax.random.split(key, n))
-        state = jax.vmap(observe_with)(state, command)
-        state = state.replace(obs=state.obs.at[:, _command_slice(env)].set(
-            command * jnp.asarray(config.obs_scales.command)))
+        state = jax.vmap(env.reset)(jax.random.split(key, n), command)
 
         def step(state, _):
             state = jax.vmap(env.step)(state, act(state.obs))
@@ -95,29 +87,19 @@ def run_batch(policy: Policy, speeds, episodes: int, seconds: float, conditions=
     return env, speeds, records, np.asarray(done).T, np.asarray(torques).transpose(1, 0, 2)
 
 
-def _command_slice(env) -> slice:
-    start = 0
-    for name, size in env.observation_layout():
-        if name == "command":
-            return slice(start, start + size)
-        start += size
-    raise KeyError("command")
-
-
-def evaluate(policy: Policy, speeds=(0.2, 0.4, 0.6, 0.8, 1.0), episodes: int = 64,
+def evaluate(policy: Policy, speeds=EVAL_SPEEDS, episodes: int = 64,
              seconds: float = 20.0, conditions=None, backend="cpu", seed=0, out=None) -> dict:
     env, speeds, records, done, torques = run_batch(policy, speeds, episodes, seconds,
                                                     conditions, backend, seed)
     del done                                # time-outs end every episode; count falls only
     alive, terminated = metrics.alive_mask(records["terminated"])
-    task, dt = env.name, env.dt
+    task, dt = env.task, env.dt
     rows = {}
     for i, speed in enumerate(speeds):
         sl = slice(i * episodes, (i + 1) * episodes)
-        rows[f"{speed:.2f}"] = metrics.episode_metrics(
-            task, {k: v[sl] for k, v in records.items()}, alive[sl], terminated[sl], dt,
-            policy.meta["gait_period"])
-    result = {"task": task, "episodes_per_speed": episodes, "seconds": seconds,
+        rows[f"{speed:.2f}"] = task.episode_metrics({k: v[sl] for k, v in records.items()},
+                                                    alive[sl], terminated[sl], dt)
+    result = {"task": task.name, "episodes_per_speed": episodes, "seconds": seconds,
               "conditions": dict(conditions or {}), "backend": backend,
               "policy": policy.meta.get("source", ""),
               "provenance": policy.meta.get("provenance", {}), "rows": rows}

@@ -26,16 +26,17 @@ def _save(fig, path) -> Path:
 
 
 def speed_tracking(task, speeds, traces, alive, dt, path) -> Path:
-    """Deck (skate) or CoM (walk) forward speed against the command, one episode per speed."""
+    """The task's forward speed (`task.speed_metric`: the deck's for skate, the CoM's for walk)
+    against the command, one episode per speed."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(9, 4))
-    key = "deck_speed" if task == "skate" else "speed"
+    key, label = task.speed_metric
     t = np.arange(alive.shape[1]) * dt
     for i, speed in enumerate(speeds):
         live = alive[i] > 0
         line, = ax.plot(t[live], traces[key][i][live], lw=1.2, label=f"{speed:.1f} m/s")
         ax.axhline(speed, color=line.get_color(), ls="--", lw=0.8)
-    ax.set(xlabel="time (s)", ylabel=f"{'deck' if task == 'skate' else 'CoM'} speed (m/s)",
+    ax.set(xlabel="time (s)", ylabel=label,
            title="forward speed (solid) vs command (dashed)")
     ax.legend(ncol=len(speeds), fontsize=8, loc="upper left")
     ax.grid(alpha=0.3)
@@ -43,7 +44,8 @@ def speed_tracking(task, speeds, traces, alive, dt, path) -> Path:
 
 
 def gait_diagram(task, trace, dt, speed, path, seconds=7.0) -> Path:
-    """Which foot touches what, against the commanded phase (shaded: left-foot swing)."""
+    """Which foot touches what (`task.contact_rows`, top row first), against the commanded
+    phase (shaded: left-foot swing)."""
     plt = _pyplot()
     n = min(len(trace["left_foot_contact"]), int(round(seconds / dt)))
     t = np.arange(n) * dt
@@ -51,11 +53,9 @@ def gait_diagram(task, trace, dt, speed, path, seconds=7.0) -> Path:
     swing = trace["left_swing"][:n] > 0
     ax.fill_between(t, 0, 2, where=swing, color="tab:orange", alpha=0.15, step="post",
                     label="left swing commanded")
-    rows = [("left foot on ground", trace["left_foot_contact"][:n], 1.0, "tab:blue")]
-    if task == "skate":
-        rows.append(("right foot on deck", trace["right_foot_on_deck"][:n], 0.0, "tab:green"))
-    else:
-        rows.append(("right foot on ground", trace["right_foot_contact"][:n], 0.0, "tab:green"))
+    (top, top_key), (bottom, bottom_key) = task.contact_rows
+    rows = [(top, trace[top_key][:n], 1.0, "tab:blue"),
+            (bottom, trace[bottom_key][:n], 0.0, "tab:green")]
     for label, contact, y, color in rows:
         ax.fill_between(t, y + 0.1, y + 0.9, where=contact > 0.5, color=color, step="post",
                         label=label)
@@ -82,13 +82,14 @@ def joint_torques(torques, joint_names, dt, speed, path) -> Path:
     return _save(fig, path)
 
 
-def training_curves(metrics_jsonl: Path, path, keys=None) -> Path:
-    """Episode reward, length and task metrics of a run against env steps."""
+def training_curves(metrics_jsonl: Path, path, keys=()) -> Path:
+    """Episode reward, length and `keys` (a task's `key_metrics`) of a run against env
+    steps."""
     plt = _pyplot()
     lines = [json.loads(line) for line in Path(metrics_jsonl).read_text().splitlines() if line]
     train = [r for r in lines if "train/episode_reward" in r]
     evals = [r for r in lines if "eval/episode_reward" in r]
-    keys = keys or ["episode_reward", "episode_length", "deck_speed_error", "right_foot_on_deck"]
+    keys = ["episode_reward", "episode_length", *keys]
     keys = [k for k in keys if any(f"train/{k}" in r or f"eval/{k}" in r for r in lines)]
     fig, axes = plt.subplots(1, len(keys), figsize=(4 * len(keys), 3.2), squeeze=False)
     for ax, key in zip(axes[0], keys):

@@ -112,21 +112,12 @@ def from_run(run_dir: Path) -> Policy:
     found = ckpt.latest(run_dir / "checkpoints")
     if found is None:
         raise PolicyError(f"run {run_dir} has no checkpoint yet")
-    meta = ckpt.read_meta(found)
     try:
-        with np.load(found / "process_0.npz", allow_pickle=False) as data:
-            leaf = {p: data[f"leaf_{i:05d}"] for i, p in enumerate(meta["paths"])
-                    if p.startswith((".train.params.policy", ".train.normalizer."))}
-    except (zipfile.BadZipFile, OSError, ValueError, KeyError) as e:
-        raise PolicyError(f"checkpoint {found} is corrupt: {e}") from None
-    layers = sorted({p.split("'")[3] for p in leaf if p.startswith(".train.params.policy")},
-                    key=lambda name: int(name.split("_")[1]))
-    param = lambda layer, kind: leaf[f".train.params.policy['params']['{layer}']['{kind}']"][0]  # noqa: E731
+        kernels, biases, obs_mean, obs_std, meta = ckpt.read_policy(found)
+    except ckpt.CheckpointError as e:
+        raise PolicyError(str(e)) from None
     env = tasks.make(config.task, config.env, backend="cpu")
-    return Policy(kernels=[param(n, "kernel") for n in layers],
-                  biases=[param(n, "bias") for n in layers],
-                  obs_mean=leaf[".train.normalizer.mean"][0],
-                  obs_std=leaf[".train.normalizer.std"][0],
+    return Policy(kernels=kernels, biases=biases, obs_mean=obs_mean, obs_std=obs_std,
                   meta={**task_meta(env, config.env), "source": str(found),
                         "env_steps": int(meta["iteration"]) * _steps_per_iteration(config),
                         "provenance": _provenance(run_dir, int(meta["iteration"]), config)})

@@ -29,6 +29,7 @@ ROBOT_VARIANTS = ("legs", "full")
 # 30 s of an exploring policy (±0.3 rad servo noise) stable and the board's lean-to-steer,
 # coasting and recentring within their tests; it is 25 % fewer steps than 4 ms.
 SIM_DT = 0.005
+FLOOR_FRICTION = 1.0                # sliding μ of the floor (eval's nominal ground)
 SOLVER_ITERATIONS = 6               # 4 lets the wheel spin spike under an exploring policy
 LS_ITERATIONS = 8
 SOLVER_TOLERANCE = 1e-4             # stop early once converged; trajectories move < 1e-3
@@ -37,7 +38,8 @@ STAND = kinematics.Stance(pelvis_height=0.80, left_sole_xy=(0.0, 0.085),
                           right_sole_xy=(0.0, -0.085))
 # Skate: feet 0.22 m apart so the left foot clears the deck edge by ~6 cm.
 SKATE = kinematics.Stance(pelvis_height=0.80, left_sole_xy=(0.0, 0.11),
-                          right_sole_xy=(0.0, -0.11), right_sole_height=board.DEFAULT.deck_top_height)
+                          right_sole_xy=(0.0, -0.11),
+                          right_sole_height=board.DEFAULT.deck_top_height)
 RIGHT_FOOT_ON_DECK_X = 0.08         # m, right-foot centre ahead of the deck centre (front bolts)
 
 
@@ -74,8 +76,9 @@ def _add_floor_and_lights(spec: mujoco.MjSpec):
     mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "grid"
     spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=(0, 0, 0.05),
                             material="floor", contype=reemc_model.FLOOR_BIT, conaffinity=0,
-                            friction=(1.0, 0.005, 0.0001), group=0)
-    spec.worldbody.add_light(pos=(0, 0, 4), dir=(0, 0, -1), type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+                            friction=(FLOOR_FRICTION, 0.005, 0.0001), group=0)
+    spec.worldbody.add_light(pos=(0, 0, 4), dir=(0, 0, -1),
+                             type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
                              diffuse=(0.7, 0.7, 0.7), specular=(0.2, 0.2, 0.2), castshadow=True)
     spec.worldbody.add_light(pos=(2, -2, 3), dir=(-1, 1, -1.5), diffuse=(0.3, 0.3, 0.3),
                              castshadow=False)
@@ -86,40 +89,40 @@ def _add_floor_and_lights(spec: mujoco.MjSpec):
 
 
 def _add_sensors(spec: mujoco.MjSpec, with_robot: bool, with_board: bool):
-    S, O = mujoco.mjtSensor, mujoco.mjtObj
+    S, Obj = mujoco.mjtSensor, mujoco.mjtObj
 
     def frame_sensors(site, kinds=("framepos", "framequat", "framelinvel", "frameangvel")):
         types = {"framepos": S.mjSENS_FRAMEPOS, "framequat": S.mjSENS_FRAMEQUAT,
                  "framelinvel": S.mjSENS_FRAMELINVEL, "frameangvel": S.mjSENS_FRAMEANGVEL}
         for kind in kinds:
-            spec.add_sensor(name=f"{site}_{kind}", type=types[kind], objtype=O.mjOBJ_SITE,
+            spec.add_sensor(name=f"{site}_{kind}", type=types[kind], objtype=Obj.mjOBJ_SITE,
                             objname=site)
 
     if with_robot:
         imu = reemc.IMU_SITE
         # No accelerometer: it makes every step run mj_rnePostConstraint, and nothing reads it.
-        spec.add_sensor(name="imu_gyro", type=S.mjSENS_GYRO, objtype=O.mjOBJ_SITE, objname=imu)
-        spec.add_sensor(name="imu_velocimeter", type=S.mjSENS_VELOCIMETER, objtype=O.mjOBJ_SITE,
+        spec.add_sensor(name="imu_gyro", type=S.mjSENS_GYRO, objtype=Obj.mjOBJ_SITE, objname=imu)
+        spec.add_sensor(name="imu_velocimeter", type=S.mjSENS_VELOCIMETER, objtype=Obj.mjOBJ_SITE,
                         objname=imu)
         frame_sensors(imu)
         frame_sensors(reemc.HEAD_SITE, ("framepos",))
         for side in ("left", "right"):
             frame_sensors(reemc.SOLE_SITES[side])
-            spec.add_sensor(name=f"{side}_foot_touch", type=S.mjSENS_TOUCH, objtype=O.mjOBJ_SITE,
+            spec.add_sensor(name=f"{side}_foot_touch", type=S.mjSENS_TOUCH, objtype=Obj.mjOBJ_SITE,
                             objname=f"{side}_foot_touch")
-        spec.add_sensor(name="com_pos", type=S.mjSENS_SUBTREECOM, objtype=O.mjOBJ_BODY,
+        spec.add_sensor(name="com_pos", type=S.mjSENS_SUBTREECOM, objtype=Obj.mjOBJ_BODY,
                         objname="base_link")
-        spec.add_sensor(name="com_linvel", type=S.mjSENS_SUBTREELINVEL, objtype=O.mjOBJ_BODY,
+        spec.add_sensor(name="com_linvel", type=S.mjSENS_SUBTREELINVEL, objtype=Obj.mjOBJ_BODY,
                         objname="base_link")
         for joint in reemc.LEG_JOINT_NAMES:
             act = joint.removesuffix("_joint")
             spec.add_sensor(name=f"{act}_force", type=S.mjSENS_ACTUATORFRC,
-                            objtype=O.mjOBJ_ACTUATOR, objname=act)
+                            objtype=Obj.mjOBJ_ACTUATOR, objname=act)
     if with_board:
         frame_sensors(board.DECK_SITE)
         for truck in board.TRUCKS:
             spec.add_sensor(name=f"{truck}_truck_angle", type=S.mjSENS_JOINTPOS,
-                            objtype=O.mjOBJ_JOINT, objname=f"{truck}_truck_pivot")
+                            objtype=Obj.mjOBJ_JOINT, objname=f"{truck}_truck_pivot")
 
 
 def _balanced_stance(stance: kinematics.Stance) -> kinematics.Stance:
@@ -194,7 +197,8 @@ def build_spec(scene: str = "skate", robot: str = "legs") -> mujoco.MjSpec:
         board_model.add_skateboard(spec.worldbody, spec, pos=(*deck_xy, None))
         key_qpos += [*deck_xy, board.DEFAULT.deck_centre_height, 1.0, 0.0, 0.0, 0.0]
         key_qpos += [0.0] * (len(board.TRUCKS) + len(board.WHEELS))
-    spec.worldbody.add_camera(name="side", pos=(0.6, -3.4, 1.25), xyaxes=(1, 0.15, 0, -0.03, 0.2, 1))
+    spec.worldbody.add_camera(name="side", pos=(0.6, -3.4, 1.25),
+                              xyaxes=(1, 0.15, 0, -0.03, 0.2, 1))
     _add_sensors(spec, with_robot, scene != "stand")
     key = spec.add_key(name="home", qpos=key_qpos)
     if with_robot:

@@ -64,7 +64,7 @@ class Backend(abc.ABC):
         return self.n_substeps * float(self.model.opt.timestep)
 
     def check_params(self, params: Params | None) -> Params:
-        """`params` as a plain dict, each a field of `RANDOMISABLE_FIELDS` with the field's shape."""
+        """`params` as a plain dict, each a field of `RANDOMISABLE_FIELDS` in its full shape."""
         params = dict(params or {})
         for name, value in params.items():
             if name not in RANDOMISABLE_FIELDS:
@@ -88,9 +88,3 @@ class Backend(abc.ABC):
     @abc.abstractmethod
     def add_qvel(self, state: SimState, dqvel: jax.Array) -> SimState:
         """The same world with `dqvel` added to its generalised velocity (a shove)."""
-
-    def sensor(self, measurements: Measurements, name: str) -> jax.Array:
-        """The slice of `sensordata` that belongs to MJCF sensor `name`."""
-        sensor = self.model.sensor(name)
-        start = int(sensor.adr[0])
-        return measurements.sensordata[start:start + int(sensor.dim[0])]

@@ -283,32 +283,15 @@ UPPER_BODY_POSE = {n: 0.0 for n in UPPER_BODY_JOINT_NAMES} | {
 # Collision primitives (reemc.md §7): box half-sizes (m) and placement in the link frame.
 FOOT_BOX_HALF = (0.015, 0.07, 0.105)       # 0.03 thick (link x = down), 0.14 wide, 0.21 long
 FOOT_BOX_POS = (0.102, 0.01, 0.0195)       # y sign: +outboard for left (link y = left)
-# Thigh and shank: PAL's 0.20 × 0.15 × 0.10 m boxes as capsules along the link (x), which
-# every backend collides cheaply; centred 0.015 m outboard (link z = left).
-LEG_CAPSULE_RADIUS = 0.06
-LEG_CAPSULE_X = (0.08, 0.22)
-LEG_CAPSULE_OUTBOARD = 0.015
-# Pelvis: PAL's 0.30 × 0.35 × 0.14 m box as a capsule across the hips (y).
+# Pelvis: PAL's 0.30 × 0.35 × 0.14 m box (drawn, not collided: only the soles touch).
 PELVIS_BOX_HALF = (0.15, 0.175, 0.07)
 PELVIS_BOX_POS = (-0.022, 0.0, 0.01)
-PELVIS_CAPSULE_RADIUS = 0.07
 FOOT_FRICTION = 0.8                        # rubber sole on floor (pal_mjlab 0.6, Gazebo 1.0)
 
 
 def foot_box_pos(side: str) -> tuple[float, float, float]:
     x, y, z = FOOT_BOX_POS
     return (x, y if side == "left" else -y, z)
-
-
-def leg_capsule_fromto(side: str) -> tuple[float, ...]:
-    z = LEG_CAPSULE_OUTBOARD if side == "left" else -LEG_CAPSULE_OUTBOARD
-    return (LEG_CAPSULE_X[0], 0.0, z, LEG_CAPSULE_X[1], 0.0, z)
-
-
-def pelvis_capsule_fromto() -> tuple[float, ...]:
-    x, _, z = PELVIS_BOX_POS
-    half_span = PELVIS_BOX_HALF[1] - PELVIS_CAPSULE_RADIUS
-    return (x, -half_span, z, x, half_span, z)
 
 
 def total_mass() -> float:

@@ -1,12 +1,12 @@
-"""What the legged tasks share: a Brax `Env` over any physics backend.
+"""The Brax `Env` that runs any task declaration (`tasks.task.Task`) over any physics backend.
 
 One control step: action (12, in [−1, 1]) → servo targets q* = q_default + scale·a clipped to
 the joint limits → `n_substeps` of physics (with this world's randomised model) → readings from
-MJCF sensors → gait clock, reward terms, termination → observation. The task keeps its own
-time limit (`episode_length`, reported in `info["truncation"]`) and re-draws its command,
-clock and randomisation whenever an episode ends, so Brax's auto-reset (which restores only the
-physics and the observation) starts every episode fresh. A world whose physics diverges ends
-its episode with reward 0 and a finite observation.
+MJCF sensors → gait clock, the task's reward-term table, termination → observation. The task
+keeps its own time limit (`episode_length`, reported in `info["truncation"]`) and re-draws its
+command, clock and randomisation whenever an episode ends, so Brax's auto-reset (which restores
+only the physics and the observation) starts every episode fresh. A world whose physics
+diverges ends its episode with reward 0 and a finite observation.
 """
 
 from __future__ import annotations
@@ -25,90 +25,50 @@ from skaterl.models import scene as scenes
 from skaterl.specs import reemc
 from skaterl.tasks import config as task_config
 from skaterl.tasks import gait, randomize
-from skaterl.tasks.frames import fallen, projected_gravity, roll_pitch_yaw, to_heading
 from skaterl.tasks import rewards as R
+from skaterl.tasks.task import Readings, SensorIndex, Step, Task
 
-GRAVITY = 9.81
+jax.tree_util.register_dataclass(Readings, data_fields=[f.name for f in
+                                                        dataclasses.fields(Readings)],
+                                 meta_fields=[])
 
-
-@dataclasses.dataclass(frozen=True)
-class SensorSlices:
-    slices: dict[str, tuple[int, int]]
-
-    def __call__(self, sensordata, name):
-        start, dim = self.slices[name]
-        return sensordata[start:start + dim]
-
-
-@jax.tree_util.register_dataclass
-@dataclasses.dataclass
-class Readings:
-    """Physics as the rewards see it, after one control step."""
-
-    joint_pos: jax.Array        # (12,) rad, leg joints in PAL order
-    joint_vel: jax.Array        # (12,) rad/s
-    base_pos: jax.Array         # (3,) m world
-    roll: jax.Array
-    pitch: jax.Array
-    yaw: jax.Array
-    gravity_local: jax.Array    # (3,) unit vector in the base frame
-    gyro_local: jax.Array       # (3,) rad/s
-    base_linvel_world: jax.Array
-    base_angvel_world: jax.Array
-    com_linvel_heading: jax.Array
-    head_pos_world: jax.Array
-    sole_pos: jax.Array         # (2, 3) left, right; world
-    sole_linvel: jax.Array      # (2, 3)
-    sole_angvel: jax.Array      # (2, 3)
-    foot_force: jax.Array       # (2,) N normal force under each sole
-    actuator_force: jax.Array   # (12,) N·m
+# The shared observation parts draw their noise from the first four of five keys, in this
+# order; a task's own noised parts split the fifth.
+_SHARED_NOISE_KEYS = ("projected_gravity", "yaw_rate", "joint_pos", "joint_vel")
 
 
 class LeggedTask(Env):
-    """Base of `walk` and `skate`; subclasses add their command, observation and terms."""
+    """A task declaration run in JAX: `LeggedTask(Skate, config, backend="cpu")`."""
 
-    name: str
-    scene_name: str
-    # PPO's discount γ: its horizon 1/(1 − γ) should span the consequences of one gait
-    # segment. 0.97 (Barkour, Playground) is 33 steps = 0.66 s at 50 Hz, a walking step.
-    discounting: float = 0.97
-
-    @classmethod
-    def default_config(cls) -> ml_collections.ConfigDict:
-        raise NotImplementedError
-
-    @classmethod
-    def reward_terms(cls) -> tuple[str, ...]:
-        return tuple(task_config.WALKING_REWARD_SCALES)
-
-    def __init__(self, config: ml_collections.ConfigDict | None = None, backend: str = "cpu",
-                 **backend_options):
-        config = self.default_config() if config is None else config
-        task_config.validate(config, self.reward_terms())
+    def __init__(self, task: type[Task], config: ml_collections.ConfigDict | None = None,
+                 backend: str = "cpu", **backend_options):
+        config = task.default_config() if config is None else config
+        self.terms = task.reward_terms()
+        task_config.validate(config, tuple(self.terms))
         self.config = config
-        self.schedule = self._schedule()
-        scene = scenes.load(self.scene_name, visuals=False)
+        self.name, self.discounting = task.name, task.discounting
+        scene = scenes.load(task.scene, visuals=False)
         model = copy.deepcopy(scene.model)
         model.opt.timestep = config.sim_dt
         self.model = model
         self.physics = sim.make_backend(backend, model, task_config.n_substeps(config),
                                         **backend_options)
-        self._sensor = SensorSlices({model.sensor(i).name: (int(model.sensor_adr[i]),
-                                                            int(model.sensor_dim[i]))
-                                     for i in range(model.nsensor)})
+        self.index = SensorIndex.of(model)
         key = model.key("home")
         joints = [model.joint(n) for n in reemc.LEG_JOINT_NAMES]
-        self._qpos_idx = np.array([j.qposadr[0] for j in joints])
-        self._qvel_idx = np.array([j.dofadr[0] for j in joints])
         self._ctrl_idx = scene.leg_actuator_ids
         self.home_qpos = np.asarray(key.qpos, np.float32)
-        self.default_pose = self.home_qpos[self._qpos_idx]
+        self.default_pose = self.home_qpos[self.index.qpos]
         ranges = np.array([j.range for j in joints], np.float32)
         self.joint_low, self.joint_high = ranges[:, 0], ranges[:, 1]
         self._home_ctrl = np.asarray(key.ctrl, np.float32)
         self._randomize_index = randomize.ModelIndex.of(model)
         self.robot_weight = float(model.body_subtreemass[model.body(reemc.BASE_LINK.name).id]
-                                  * GRAVITY)
+                                  * -model.opt.gravity[2])
+        self.task = task(config, self.default_pose, self.joint_low, self.joint_high,
+                         self.robot_weight)
+        self.task.validate()
+        self.schedule = self.task.schedule
         self._scales = {k: float(v) for k, v in config.reward.scales.items()}
 
     # -- Brax Env interface ---------------------------------------------------------------
@@ -129,45 +89,22 @@ class LeggedTask(Env):
         return self.physics.name
 
     def observation_layout(self) -> list[tuple[str, int]]:
-        n = self.action_size
-        return [("yaw_rate", 1), ("projected_gravity", 3), ("command", 3), ("joint_pos", n),
-                ("joint_vel", n), ("last_action", n), ("clock", 2)]
+        return self.task.observation_layout()
 
-    # -- subclass hooks -------------------------------------------------------------------
-    def _schedule(self) -> gait.GaitSchedule:
-        raise NotImplementedError
-
-    def _sample_command(self, rng) -> jax.Array:
-        c = self.config.command
-        kx, ky, kz, k0 = jax.random.split(rng, 4)
-        command = jnp.array([jax.random.uniform(kx, minval=c.lin_vel_x[0], maxval=c.lin_vel_x[1]),
-                             jax.random.uniform(ky, minval=c.lin_vel_y[0], maxval=c.lin_vel_y[1]),
-                             jax.random.uniform(kz, minval=c.yaw_rate[0], maxval=c.yaw_rate[1])])
-        return jnp.where(jax.random.uniform(k0) < c.zero_probability, 0.0, command)
-
-    def _task_obs(self, measurements, readings, rng) -> list[jax.Array]:
-        return []
-
-    def _task_terms(self, measurements, readings, info, swing, in_contact) -> dict[str, jax.Array]:
-        return {}
-
-    def _task_termination(self, measurements, readings, info) -> tuple[jax.Array, dict]:
-        return jnp.array(False), {}
-
-    def _task_metrics(self, measurements, readings, info) -> dict[str, jax.Array]:
-        return {}
-
-    def _task_info(self, rng) -> dict[str, jax.Array]:
-        return {}
+    # -- commands -------------------------------------------------------------------------
+    def sample_command(self, rng) -> jax.Array:
+        return self.task.sample_command(rng)
 
     # -- reset ----------------------------------------------------------------------------
-    def _episode_info(self, rng) -> dict:
+    def _episode_info(self, rng, command=None) -> dict:
         """Everything an episode starts with besides physics: command, clock, histories."""
         k_cmd, k_phase, k_params, k_shove, k_task, rng = jax.random.split(rng, 6)
         phase = (jax.random.uniform(k_phase) if self.config.reset.random_phase
                  else jnp.zeros(()))
+        command = (self.task.sample_command(k_cmd) if command is None
+                   else jnp.asarray(command, jnp.float32))
         n = self.action_size
-        return {"rng": rng, "command": self._sample_command(k_cmd), "phase": phase,
+        return {"rng": rng, "command": command, "phase": phase,
                 "last_action": jnp.zeros(n), "joint_vel_1": jnp.zeros(n),
                 "joint_vel_2": jnp.zeros(n), "in_contact": jnp.ones(2, bool),
                 "contact_steps": jnp.zeros(2, jnp.int32), "air_steps": jnp.zeros(2, jnp.int32),
@@ -175,22 +112,25 @@ class LeggedTask(Env):
                 "truncation": jnp.zeros(()),
                 "params": randomize.sample_params(self.model, self._randomize_index,
                                                   self.config.domain_randomization, k_params),
-                "shove_countdown": self._shove_interval(k_shove), **self._task_info(k_task)}
+                "shove_countdown": self._shove_interval(k_shove),
+                **self.task.sample_episode(k_task)}
 
     def _shove_interval(self, rng):
         low, high = self.config.shoves.interval
-        return jnp.round(jax.random.uniform(rng, minval=low, maxval=high) / self.dt).astype(jnp.int32)
+        seconds = jax.random.uniform(rng, minval=low, maxval=high)
+        return jnp.round(seconds / self.dt).astype(jnp.int32)
 
-    def reset(self, rng: jax.Array) -> State:
+    def reset(self, rng: jax.Array, command: jax.Array | None = None) -> State:
+        """A new episode; `command` (ẋ, ẏ, ψ̇) held instead of a drawn one when given."""
         k_pose, k_info, k_obs = jax.random.split(rng, 3)
-        info = self._episode_info(k_info)
+        info = self._episode_info(k_info, command)
         noise = self.config.reset.joint_noise
-        qpos = jnp.asarray(self.home_qpos).at[self._qpos_idx].add(
+        qpos = jnp.asarray(self.home_qpos).at[self.index.qpos].add(
             jax.random.uniform(k_pose, (self.action_size,), minval=-noise, maxval=noise))
         ctrl = jnp.asarray(self._home_ctrl)
         physics = self.physics.init(qpos, jnp.zeros(self.model.nv), ctrl, info["params"])
         readings = self._read(physics.measurements)
-        obs = self._observe(physics.measurements, readings, info, k_obs)
+        obs = self._observe(readings, info, k_obs)
         zero = jnp.zeros(())
         metrics = {name: zero for name in self.metric_names()}
         return State(pipeline_state=physics, obs=obs, reward=zero, done=zero, metrics=metrics,
@@ -198,24 +138,7 @@ class LeggedTask(Env):
 
     # -- readings and observation ---------------------------------------------------------
     def _read(self, m) -> Readings:
-        s = lambda name: self._sensor(m.sensordata, name)   # noqa: E731
-        quat = s("imu_framequat")
-        roll, pitch, yaw = roll_pitch_yaw(quat)
-        gravity_local = projected_gravity(quat)
-        feet = gait.FEET
-        return Readings(
-            joint_pos=m.qpos[self._qpos_idx], joint_vel=m.qvel[self._qvel_idx],
-            base_pos=m.qpos[:3], roll=roll, pitch=pitch, yaw=yaw, gravity_local=gravity_local,
-            gyro_local=s("imu_gyro"), base_linvel_world=s("imu_framelinvel"),
-            base_angvel_world=s("imu_frameangvel"),
-            com_linvel_heading=to_heading(s("com_linvel"), yaw),
-            head_pos_world=s(f"{reemc.HEAD_SITE}_framepos"),
-            sole_pos=jnp.stack([s(f"{reemc.SOLE_SITES[f]}_framepos") for f in feet]),
-            sole_linvel=jnp.stack([s(f"{reemc.SOLE_SITES[f]}_framelinvel") for f in feet]),
-            sole_angvel=jnp.stack([s(f"{reemc.SOLE_SITES[f]}_frameangvel") for f in feet]),
-            foot_force=jnp.concatenate([s(f"{f}_foot_touch") for f in feet]),
-            actuator_force=jnp.concatenate([s(f"{j.removesuffix('_joint')}_force")
-                                            for j in reemc.LEG_JOINT_NAMES]))
+        return self.task.read(self.index, m.qpos, m.qvel, m.sensordata, jnp)
 
     def _noise(self, rng, shape, scale):
         n = self.config.noise
@@ -223,69 +146,33 @@ class LeggedTask(Env):
             return jnp.zeros(shape)
         return jax.random.uniform(rng, shape, minval=-1.0, maxval=1.0) * n.level * scale
 
-    def _observe(self, measurements, readings, info, rng) -> jax.Array:
-        n, scales = self.config.noise, self.config.obs_scales
+    def _observe(self, readings, info, rng) -> jax.Array:
         keys = jax.random.split(rng, 5)
-        gravity = readings.gravity_local + self._noise(keys[0], (3,), n.gravity)
-        yaw_rate = readings.gyro_local[2] + self._noise(keys[1], (), n.gyro)
-        joint_pos = readings.joint_pos - self.default_pose + self._noise(
-            keys[2], (self.action_size,), n.joint_pos)
-        joint_vel = readings.joint_vel + self._noise(keys[3], (self.action_size,), n.joint_vel)
-        parts = [yaw_rate[None] * scales.yaw_rate, gravity,
-                 info["command"] * jnp.asarray(scales.command), joint_pos, joint_vel,
-                 info["last_action"], gait.clock_observation(info["phase"]),
-                 *self._task_obs(measurements, readings, keys[4])]
-        return jnp.nan_to_num(jnp.concatenate(parts), nan=0.0, posinf=0.0, neginf=0.0)
+        key_of = dict(zip(_SHARED_NOISE_KEYS, keys))
+        own = [p.name for p in self.task.observation_parts()
+               if p.noise and p.name not in key_of]
+        if own:
+            key_of.update(zip(own, jax.random.split(keys[4], len(own))))
+        noise = {p.name: self._noise(key_of[p.name], () if p.size == 1 else (p.size,),
+                                     self.config.noise[p.noise])
+                 for p in self.task.observation_parts() if p.noise}
+        return self.task.observe(readings, info, noise, jnp)
 
-    # -- rewards and termination ----------------------------------------------------------
-    def _walking_terms(self, m, readings: Readings, action, info, swing, in_contact, fell):
-        r = self.config.reward
-        return {
-            "linvel_tracking": R.linvel_tracking(info["command"][:2],
-                                                 readings.com_linvel_heading[:2], r.tracking_sigma),
-            "yaw_rate_tracking": R.yaw_rate_tracking(info["command"][2],
-                                                     readings.base_angvel_world[2], r.tracking_sigma),
-            "base_vertical_speed": R.base_vertical_speed(readings.base_linvel_world),
-            "torso_tilt_rate": R.torso_tilt_rate(readings.gyro_local),
-            "torso_tilt": R.torso_tilt(readings.roll, readings.pitch),
-            "torque": R.torque(readings.actuator_force),
-            "action_rate": R.action_rate(action, info["last_action"]),
-            "stand_still": R.stand_still(readings.joint_pos, self.default_pose, info["command"],
-                                         r.stand_still_command),
-            "early_termination": R.early_termination(fell),
-            "gait_contact_force": R.gait_contact_force(
-                swing, readings.foot_force, self.robot_weight * r.contact_full_force_share),
-            "gait_swing_speed": R.gait_swing_speed(swing, self._foot_speed(m, readings, swing),
-                                                   r.foot_full_speed),
-            "contact_force_excess": R.contact_force_excess(readings.foot_force,
-                                                           r.contact_force_limit),
-            "gait_phase_change": R.gait_phase_change(
-                info["in_contact"], in_contact, swing, info["contact_steps"],
-                round(r.phase_change_min_time / self.dt)),
-            "joint_velocity_rate": R.joint_velocity_rate(readings.joint_vel, info["joint_vel_1"],
-                                                         info["joint_vel_2"]),
-            "pose_bias": R.pose_bias(readings.joint_pos, self.default_pose),
-            "head_over_base": R.head_over_base(readings.head_pos_world[:2], readings.base_pos[:2]),
-            "base_height": R.base_height(readings.base_pos[2], r.base_height_target),
-        }
-
-    def _foot_speed(self, m, readings: Readings, swing) -> jax.Array:
-        """Speed (m/s) of each sole that the swing-speed clock (r11) scores: over the ground."""
-        return jnp.linalg.norm(readings.sole_linvel, axis=-1)
-
-    def _fell(self, readings: Readings) -> jax.Array:
-        return fallen(readings.base_pos[2], readings.gravity_local, readings.joint_pos,
-                      self.joint_low, self.joint_high, self.config.termination)
-
+    # -- rewards and metrics --------------------------------------------------------------
     def metric_names(self) -> tuple[str, ...]:
         return (tuple(f"reward/{k}" for k in self._scales)
-                + ("command_speed", "speed", "speed_error", "left_foot_contact",
-                   "right_foot_contact", "left_swing", "left_clock_agreement", "reward_clipped",
-                   "terminated", "diverged", "torque_rms", "mech_power", "base_x", "base_y")
-                + tuple(self._task_metric_names()))
+                + ("terminated", "reward_clipped", "diverged")
+                + tuple(self._step_metric_names()))
 
-    def _task_metric_names(self) -> tuple[str, ...]:
-        return ()
+    def _step_metric_names(self) -> tuple[str, ...]:
+        """The task's per-step metrics, named by evaluating them once in numpy on zeros."""
+        z = lambda n: np.zeros(n, np.float32)   # noqa: E731
+        m = self.model
+        with np.errstate(all="ignore"):
+            readings = self.task.read(self.index, z(m.nq), z(m.nv), z(m.nsensordata), np)
+            info = {**self.task.episode_state(np), "command": z(3), "phase": np.zeros(()),
+                    "last_action": z(self.action_size)}
+            return tuple(self.task.step_metrics(readings, info, np.ones(2, bool), z(2), np))
 
     # -- step -----------------------------------------------------------------------------
     def score(self, m, action: jax.Array, info: dict):
@@ -293,17 +180,18 @@ class LeggedTask(Env):
         after `action` (info is the step's input, returned updated). `step` calls it on the
         physics; scripted motions (`tasks.scripted`) call it on measurements of their own."""
         info = dict(info)
+        task = self.task
         readings = self._read(m)
-        info["phase"] = gait.advance(info["phase"], self.dt, self.schedule.period)
-        info["command"] = self._update_command(m, readings, info)
-        swing = gait.indicators(self.schedule, info["phase"])
+        info["phase"] = gait.advance(info["phase"], self.dt, self.schedule.period, jnp)
+        info["command"] = task.steer(readings, info, jnp)
+        swing = gait.indicators(self.schedule, info["phase"], jnp)
         in_contact = readings.foot_force > self.config.contact_force
-        task_ended, task_info = self._task_termination(m, readings, info)
+        task_ended, task_info = task.task_termination(readings, info, jnp)
         info.update(task_info)
-        fell = self._fell(readings) | task_ended
-        terms = self._walking_terms(m, readings, action, info, swing, in_contact, fell)
-        terms.update(self._task_terms(m, readings, info, swing, in_contact))
-        terms = {k: v for k, v in terms.items() if k in self._scales}
+        fell = task.fell(readings, jnp) | task_ended
+        step = Step(task, readings, action, info, swing, in_contact, fell)
+        terms = {name: term.func(*term.inputs(step)) for name, term in self.terms.items()
+                 if name in self._scales}
         reward = R.total(terms, self._scales, self.dt, self.config.reward.clip_at_zero)
         info.update(last_action=action, joint_vel_2=info["joint_vel_1"],
                     joint_vel_1=readings.joint_vel, in_contact=in_contact,
@@ -311,10 +199,6 @@ class LeggedTask(Env):
                                             info["contact_steps"] + 1, 0),
                     air_steps=jnp.where(in_contact, 0, info["air_steps"] + 1))
         return readings, info, swing, in_contact, fell, terms, reward
-
-    def _update_command(self, m, readings, info) -> jax.Array:
-        """The command this step is scored and observed with (a task may steer it)."""
-        return info["command"]
 
     def step(self, state: State, action: jax.Array) -> State:
         info = dict(state.info)
@@ -340,28 +224,19 @@ class LeggedTask(Env):
 
         info["command_steps"] = info["command_steps"] + 1
         resample = info["command_steps"] >= self.config.command.resample_every
-        info["command"] = jnp.where(resample, self._sample_command(k_cmd), info["command"])
+        info["command"] = jnp.where(resample, self.task.sample_command(k_cmd), info["command"])
         info["command_steps"] = jnp.where(resample, 0, info["command_steps"])
         info.update(rng=rng, truncation=truncated.astype(jnp.float32))
-        obs = self._observe(m, readings, info, k_obs)
+        obs = self._observe(readings, info, k_obs)
 
-        speed = readings.com_linvel_heading[0]
         # Start from the metrics the state carries: wrappers (Brax's EvalWrapper) add their own.
         metrics = dict(state.metrics)
         metrics.update({f"reward/{k}": self._scales[k] * v * self.dt for k, v in terms.items()})
-        metrics.update(command_speed=info["command"][0], speed=speed,
-                       speed_error=jnp.abs(speed - info["command"][0]),
-                       left_foot_contact=in_contact[0].astype(jnp.float32),
-                       right_foot_contact=in_contact[1].astype(jnp.float32),
-                       left_swing=swing[0], terminated=terminated.astype(jnp.float32),
-                       left_clock_agreement=(in_contact[0] == (swing[0] < 0)).astype(jnp.float32),
+        metrics.update(terminated=terminated.astype(jnp.float32),
                        reward_clipped=(sum(metrics[f"reward/{k}"] for k in terms) < 0).astype(
                            jnp.float32),
                        diverged=diverged.astype(jnp.float32),
-                       torque_rms=jnp.sqrt(jnp.mean(jnp.square(readings.actuator_force))),
-                       mech_power=jnp.sum(jnp.abs(readings.actuator_force * readings.joint_vel)),
-                       base_x=readings.base_pos[0], base_y=readings.base_pos[1],
-                       **self._task_metrics(m, readings, info))
+                       **self.task.step_metrics(readings, info, in_contact, swing, jnp))
         # A diverged world's readings are garbage (not only NaN): its metrics read 0, but for
         # `diverged` itself.
         metrics = {k: jnp.where(diverged & (k != "diverged"), 0.0,

@@ -12,27 +12,10 @@ import math
 import ml_collections
 
 from skaterl.models import scene
-from skaterl.tasks import randomize
 
-WALKING_REWARD_SCALES = {
-    "linvel_tracking": 3.0,          # r1 (walking paper)
-    "yaw_rate_tracking": 3.0,        # r2
-    "base_vertical_speed": -2.0,     # r3
-    "torso_tilt_rate": -0.1,         # r4
-    "torso_tilt": -10.0,             # r5
-    "torque": -0.0002,               # r6
-    "action_rate": -0.01,            # r7
-    "stand_still": -0.5,             # r8
-    "early_termination": -1.0,       # r9
-    "gait_contact_force": 0.02,      # r10
-    "gait_swing_speed": 0.2,         # r11
-    "contact_force_excess": -0.01,   # r12
-    "gait_phase_change": 1.0,        # r13
-    "joint_velocity_rate": -0.001,   # r14
-    "pose_bias": -0.4,               # r15
-    "head_over_base": -2.0,          # r16
-    "base_height": -100.0,           # r17
-}
+# Domain-randomisation groups, each switched on and off by its `enabled` key.
+RANDOMISATION_SWITCHES = ("friction", "robot_masses", "board_mass", "truck_stiffness",
+                          "actuator_gains")
 
 
 def base_config() -> ml_collections.ConfigDict:
@@ -58,7 +41,7 @@ def base_config() -> ml_collections.ConfigDict:
             "deck_vel": 0.1,         # m/s, rad/s (choice)
         },
         "reward": {
-            "scales": dict(WALKING_REWARD_SCALES),
+            "scales": {},                    # each task's reward-term table fills it
             "tracking_sigma": 0.25,          # (m/s)², (rad/s)² (Barkour)
             "stand_still_command": 0.1,      # m/s below which r8 applies (walking paper)
             "foot_full_speed": 0.2,          # m/s where the swing-speed clock saturates (Singh)
@@ -71,7 +54,8 @@ def base_config() -> ml_collections.ConfigDict:
                                              # tapping at the threshold farms r13)
             "base_height_target": 0.8,       # m (walking paper r17)
         },
-        "contact_force": 20.0,       # N of sole force that counts as contact (choice: ~3% of weight)
+        "contact_force": 20.0,       # N of sole force that counts as contact (choice: ~3 % of
+                                     # the weight)
         "termination": {
             "min_base_height": 0.7,  # m (walking paper)
             "max_tilt": 1.0,         # rad of torso tilt that counts as falling (choice: ~57°,
@@ -91,7 +75,8 @@ def base_config() -> ml_collections.ConfigDict:
                          "wheel_rolling_scale": (0.8, 1.6)},   # × wheel friction loss (HUSKY)
             "robot_masses": {"enabled": True, "scale": (0.9, 1.1)},      # per link (Playground)
             "board_mass": {"enabled": True, "scale": (0.8, 1.2)},        # (choice: deck/wheel sets)
-            "truck_stiffness": {"enabled": True, "scale": (0.5, 1.5)},   # (choice: bushing hardness)
+            "truck_stiffness": {"enabled": True,
+                                "scale": (0.5, 1.5)},   # (choice: bushing hardness)
             "actuator_gains": {"enabled": True, "kp_scale": (0.9, 1.1)},   # per joint (choice)
         },
     })
@@ -144,7 +129,7 @@ def validate(config, reward_terms: tuple[str, ...]) -> None:
     check_range("shoves.speed", config.shoves.speed, lower=0.0)
     if config.shoves.enabled and config.shoves.interval[0] < config.ctrl_dt:
         fail("shoves.interval", config.shoves.interval, "must be at least one control step")
-    for switch in randomize.SWITCHES:
+    for switch in RANDOMISATION_SWITCHES:
         group = config.domain_randomization[switch]
         for key, value in group.items():
             if key != "enabled":
@@ -156,7 +141,7 @@ def disable_randomness(config) -> ml_collections.ConfigDict:
     config = ml_collections.ConfigDict(config.to_dict())
     config.noise.enabled = False
     config.shoves.enabled = False
-    for switch in randomize.SWITCHES:
+    for switch in RANDOMISATION_SWITCHES:
         config.domain_randomization[switch].enabled = False
     return config
 

@@ -5,17 +5,20 @@ window [start, end) per cycle (as fractions of the period); outside it the foot 
 The indicator is +1 in swing and −1 in stance, with monotone cubic (PCHIP-shaped) transitions
 of half-width `relax × shortest segment` around each edge, as in Singh et al.'s ±1 clocks.
 The force clock of a foot is −indicator (reward load in stance), its velocity clock +indicator.
+Written once for JAX and numpy (`xp`, default jax.numpy), as `frames.py`: the task and the
+JAX-free deploy runner run the same clock. Importing this module does not import JAX.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
-
-import jax
-import jax.numpy as jnp
 
 FEET = ("left", "right")
+
+
+def _jnp():
+    import jax.numpy as jnp
+    return jnp
 
 
 @dataclasses.dataclass(frozen=True)
@@ -46,62 +49,46 @@ class GaitSchedule:
         return (start / self.period) % 1.0, (end - start) / self.period
 
 
-def walk_schedule(double_support: float = 0.35, single_support: float = 0.75) -> GaitSchedule:
-    """Singh et al.'s layout: right swing, double support, left swing, double support."""
-    step = double_support + single_support
-    return GaitSchedule(period=2 * step, swing={"right": (0.0, single_support),
-                                                "left": (step, step + single_support)})
+def advance(phase, dt: float, period: float, xp=None):
+    """φ + dt / period, wrapped to [0, 1)."""
+    xp = xp or _jnp()
+    return xp.mod(phase + dt / period, 1.0)
 
 
-def skate_schedule(double_support: float = 0.75, single_support: float = 1.0) -> GaitSchedule:
-    """Skateboarding paper: both feet down, then the left foot pushes/swings; right always down."""
-    return GaitSchedule(period=double_support + single_support,
-                        swing={"left": (double_support, double_support + single_support)})
-
-
-def advance(phase: jax.Array, dt: float, period: float) -> jax.Array:
-    return jnp.mod(phase + dt / period, 1.0)
-
-
-def clock_observation(phase: jax.Array) -> jax.Array:
+def clock_observation(phase, xp=None):
     """[sin 2πφ, cos 2πφ] (Singh et al.; walking paper Table 1)."""
-    angle = 2 * jnp.pi * phase
-    return jnp.stack([jnp.sin(angle), jnp.cos(angle)])
+    xp = xp or _jnp()
+    angle = 2 * xp.pi * phase
+    return xp.stack([xp.sin(angle), xp.cos(angle)])
 
 
-def _smoothstep(x: jax.Array) -> jax.Array:
-    x = jnp.clip(x, 0.0, 1.0)
+def _smoothstep(x, xp):
+    x = xp.clip(x, 0.0, 1.0)
     return x * x * (3.0 - 2.0 * x)
 
 
-def swing_indicator(schedule: GaitSchedule, foot: str, phase: jax.Array) -> jax.Array:
+def swing_indicator(schedule: GaitSchedule, foot: str, phase, xp=None):
     """+1 in the foot's swing window, −1 in stance, smooth across the edges."""
+    xp = xp or _jnp()
+    phase = xp.asarray(phase)
     window = schedule.window(foot)
     if window is None:
-        return -jnp.ones_like(phase)
+        return -xp.ones_like(phase)
     start, length = window
     if length >= 1.0:
-        return jnp.ones_like(phase)
+        return xp.ones_like(phase)
     half = schedule.relax * min(length, 1.0 - length)
     # Position measured from the swing's start, wrapped so the swing sits in the middle.
-    u = jnp.mod(phase - start - length / 2 + 0.5, 1.0) - 0.5 + length / 2
+    u = xp.mod(phase - start - length / 2 + 0.5, 1.0) - 0.5 + length / 2
     if half == 0.0:
         membership = ((u >= 0) & (u < length)).astype(phase.dtype)
     else:
-        membership = (_smoothstep((u + half) / (2 * half))
-                      - _smoothstep((u - length + half) / (2 * half)))
+        membership = (_smoothstep((u + half) / (2 * half), xp)
+                      - _smoothstep((u - length + half) / (2 * half), xp))
     return 2.0 * membership - 1.0
 
 
-def in_swing(schedule: GaitSchedule, foot: str, phase: jax.Array) -> jax.Array:
-    """Hard phase: True inside the foot's swing window."""
-    return swing_indicator(schedule, foot, phase) > 0.0
-
-
-def indicators(schedule: GaitSchedule, phase: jax.Array) -> jax.Array:
+def indicators(schedule: GaitSchedule, phase, xp=None):
     """Swing indicators of (left, right), shape (2,)."""
-    return jnp.stack([swing_indicator(schedule, foot, phase) for foot in FEET])
-
-
-def steps_per_cycle(schedule: GaitSchedule, dt: float) -> int:
-    return int(math.floor(schedule.period / dt + 0.5))
+    xp = xp or _jnp()
+    return xp.stack([swing_indicator(schedule, foot, phase, xp) for foot in FEET])

@@ -20,7 +20,6 @@ import numpy as np
 from skaterl.specs import reemc
 from skaterl.specs import skateboard as board
 
-SWITCHES = ("friction", "robot_masses", "board_mass", "truck_stiffness", "actuator_gains")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -58,7 +57,8 @@ class ModelIndex:
         wheels = [dof(f"{name}_wheel_spin") for name in board.WHEELS]
         trucks = [model.joint(f"{t}_truck_pivot").id for t in board.TRUCKS
                   if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{t}_truck_pivot") >= 0]
-        return cls(floor_geom=geom("floor"), sole_geoms=np.array([g for g in soles if g is not None]),
+        return cls(floor_geom=geom("floor"),
+                   sole_geoms=np.array([g for g in soles if g is not None]),
                    deck_geom=geom(board.DECK_GEOM),
                    wheel_dofs=np.array([d for d in wheels if d is not None], int),
                    robot_bodies=body_ids(reemc.BASE_LINK.name),
@@ -99,7 +99,8 @@ def sample_params(model: mujoco.MjModel, index: ModelIndex, config, rng: jax.Arr
         params["body_inertia"] = jnp.asarray(model.body_inertia) * mass_scale[:, None]
     if config.truck_stiffness.enabled and index.truck_joints.size:
         scale = _uniform(next(keys), config.truck_stiffness.scale)
-        params["jnt_stiffness"] = jnp.asarray(model.jnt_stiffness).at[index.truck_joints].multiply(scale)
+        params["jnt_stiffness"] = (jnp.asarray(model.jnt_stiffness)
+                                   .at[index.truck_joints].multiply(scale))
     if config.actuator_gains.enabled:
         scale = _uniform(next(keys), config.actuator_gains.kp_scale, (model.nu,))
         kp = jnp.asarray(model.actuator_gainprm[:, 0]) * scale

@@ -1,9 +1,11 @@
 """Reward terms: one small pure function each, returning an unweighted value.
 
-Scales live in the task config (`reward.scales`); a positive scale rewards, a negative one
-penalises. Sources: walking paper (Thibault et al. 2024, r1–r17), skateboarding paper
-(Thibault et al. 2024b, five deck terms), clocks after Singh et al. Frames: `world` is the
-inertial frame, `heading` the world frame turned by the robot's yaw.
+Each task's reward-term table (`Task.reward_terms`) says which terms it scores, with what
+inputs and default scale; the scales in use live in the task config (`reward.scales`). A
+positive scale rewards, a negative one penalises. Sources: walking paper (Thibault et al.
+2024, r1–r17), skateboarding paper (Thibault et al. 2024b, five deck terms), clocks after Singh
+et al. Frames: `world` is the inertial frame, `heading` the world frame turned by the robot's
+yaw.
 """
 
 from __future__ import annotations
@@ -14,12 +16,13 @@ import jax.numpy as jnp
 
 # -- walking paper ------------------------------------------------------------------------
 def linvel_tracking(command_xy, linvel_xy, sigma):
-    """exp(−‖v_cmd − v‖² / σ), σ in (m/s)²; walking r1 (CoM velocity, heading frame)."""
+    """exp(−‖v_cmd − v‖² / σ), σ in (m/s)²; walking r1 (CoM velocity, heading frame) and
+    skateboarding r1 (deck velocity, heading frame)."""
     return jnp.exp(-jnp.sum(jnp.square(command_xy - linvel_xy)) / sigma)
 
 
 def yaw_rate_tracking(command_yaw_rate, yaw_rate, sigma):
-    """exp(−(ψ̇_cmd − ψ̇)² / σ), σ in (rad/s)²; walking r2."""
+    """exp(−(ψ̇_cmd − ψ̇)² / σ), σ in (rad/s)²; walking r2 (base) and skateboarding r2 (deck)."""
     return jnp.exp(-jnp.square(command_yaw_rate - yaw_rate) / sigma)
 
 
@@ -116,16 +119,6 @@ def base_height(base_z, target):
 
 
 # -- skateboarding paper ------------------------------------------------------------------
-def deck_linvel_tracking(command_xy, deck_linvel_xy, sigma):
-    """exp(−‖v_cmd − v_deck‖² / σ), σ in (m/s)², heading frame; skateboarding r1."""
-    return jnp.exp(-jnp.sum(jnp.square(command_xy - deck_linvel_xy)) / sigma)
-
-
-def deck_yaw_rate_tracking(command_yaw_rate, deck_yaw_rate, sigma):
-    """exp(−(ω_cmd − ω_deck)² / σ), σ in (rad/s)²; skateboarding r2."""
-    return jnp.exp(-jnp.square(command_yaw_rate - deck_yaw_rate) / sigma)
-
-
 def right_foot_speed_on_deck(right_foot_linvel_world, on_deck, cap):
     """min(‖v_right‖², cap) while the foot is on the deck, (m/s)²; skateboarding r3.
 

@@ -2,111 +2,155 @@
 
 Start: right foot on the deck, left foot on the ground. Observation (54) = the walking
 observation + deck position relative to the base (3) + deck linear and angular velocity (6),
-all in the robot's heading frame. Command: ẋ ∈ [0, 1] m/s, ẏ = ψ̇ = 0. Gait: 0.75 s double
-support, then 1.0 s with the left foot swinging (pushing and lifting); the right foot is always
-in stance. Rewards: the walking terms with their weights plus the paper's five deck terms.
-The episode ends on a fall or when the right foot has been off the deck for too long.
+all in the robot's heading frame. Command: ẋ ∈ [0, 1] m/s, ẏ = 0, ψ̇ steered towards a heading
+target per episode. Gait: 0.75 s double support, then 1.0 s with the left foot swinging
+(pushing and lifting); the right foot is always in stance. Rewards: the walking terms with
+their weights (the two clock terms re-weighted) plus the paper's five deck terms and an air
+time. The episode ends on a fall or when the right foot has been off the deck for too long.
 """
 
 from __future__ import annotations
 
-import jax
-import jax.numpy as jnp
 import ml_collections
+import numpy as np
 
 from skaterl.specs import skateboard as board
 from skaterl.tasks import config as task_config
-from skaterl.tasks import gait
-from skaterl.tasks import rewards as R
-from skaterl.tasks.base import LeggedTask
+from skaterl.tasks import frames, gait
 from skaterl.tasks.frames import (heading_yaw_rate_command, roll_pitch_yaw, sole_flat_on_deck,
                                   sole_on_deck, to_heading)
+from skaterl.tasks.task import ObsPart, RewardTerm, Task, walking_reward_terms
 
-SKATE_REWARD_SCALES = {
-    # The paper gives no weights or σ for its five terms.
-    "deck_linvel_tracking": 3.0,       # (choice) as the walking velocity term r1 it mirrors
-    "deck_yaw_rate_tracking": 3.0,     # (choice) as the walking yaw-rate term r2
-    "right_foot_speed_on_deck": 0.5,   # (choice) ≈ the 0.4 m/s ride worth one stance score
-    # (choice) Slip and rocking of the right foot on the deck are heavy-tailed while the rider
-    # learns to stand. At −5 / −0.5 they were 70 % of the penalties after 11M steps, and the
-    # clip at 0 supplied most of the reward (mean 0.098 per step against an unclipped 0.014),
-    # so a wobbling rider got 0 rather than less (docs/reward_audit.md, "In training").
-    "right_foot_slip_on_deck": -2.0,   # 0.1 m/s of slip costs 0.4 cm² of base-height error
-    "right_foot_rotation_on_deck": -0.1,   # as the torso-rate term r4
-    "left_foot_air_time": 10.0,        # (choice) a 1.0 s swing earns +0.1 per cycle, each tap
-                                       # under 0.1 s costs ~0.08 (×dt, at touchdown)
-}
+
+def _skate_terms() -> dict[str, RewardTerm]:
+    """The deck terms (the paper gives no weights or σ for its five terms), in scoring order."""
+    from skaterl.tasks import rewards as R   # jax.numpy: only the JAX environment scores
+
+    def deck_heading(s):
+        return to_heading(s.readings.task["deck_linvel"], s.readings.yaw)
+
+    return {
+        # (choice) as the walking velocity term r1 it mirrors; skateboarding r1
+        "deck_linvel_tracking": RewardTerm(R.linvel_tracking, 3.0, lambda s: (
+            s.info["command"][:2], deck_heading(s)[:2], s.reward.deck_tracking_sigma)),
+        # (choice) as the walking yaw-rate term r2; skateboarding r2
+        "deck_yaw_rate_tracking": RewardTerm(R.yaw_rate_tracking, 3.0, lambda s: (
+            s.info["command"][2], s.readings.task["deck_angvel"][2],
+            s.reward.deck_tracking_sigma)),
+        # (choice) a 1.0 s swing earns +0.1 per cycle, each tap under 0.1 s costs ~0.08
+        # (×dt, at touchdown)
+        "left_foot_air_time": RewardTerm(R.foot_air_time, 10.0, lambda s: (
+            s.info["in_contact"][0], s.in_contact[0], s.info["air_steps"][0], s.task.dt,
+            s.reward.air_time.threshold, s.reward.air_time.cap)),
+        # (choice) ≈ the 0.4 m/s ride worth one stance score
+        "right_foot_speed_on_deck": RewardTerm(R.right_foot_speed_on_deck, 0.5, lambda s: (
+            s.readings.sole_linvel[1], s.info["on_deck"], s.reward.right_foot_speed_cap)),
+        # (choice) Slip and rocking of the right foot on the deck are heavy-tailed while the
+        # rider learns to stand. At −5 / −0.5 they were 70 % of the penalties after 11M steps,
+        # and the clip at 0 supplied most of the reward (mean 0.098 per step against an
+        # unclipped 0.014), so a wobbling rider got 0 rather than less (docs/reward_audit.md,
+        # "In training"). 0.1 m/s of slip costs 0.4 cm² of base-height error.
+        "right_foot_slip_on_deck": RewardTerm(R.right_foot_slip_on_deck, -2.0, lambda s: (
+            s.readings.task["deck_linvel"][:2], s.readings.sole_linvel[1, :2])),
+        # as the torso-rate term r4
+        "right_foot_rotation_on_deck": RewardTerm(R.right_foot_rotation_on_deck, -0.1,
+                                                  lambda s: (s.readings.task["deck_angvel"][:2],
+                                                             s.readings.sole_angvel[1, :2])),
+    }
+
+
 # The walking paper's clock weights (r10 0.02, r11 0.2) are 0.4 % and 3 % of the four tracking
 # terms (3.0 each); a policy that taps its foot every 60 ms loses almost nothing by ignoring the
 # clock. Measured with scripted motions (`tasks.scripted`, `bench/reward_audit.py`), these
 # weights make a clock-following push earn the most per step; see docs/reward_audit.md.
-SKATE_CLOCK_SCALES = {
+CLOCK_SCALES = {
     "gait_contact_force": 1.0,         # (choice) r10: a third of a tracking term per foot
     "gait_swing_speed": 1.0,           # (choice) r11
 }
 
 
-def default_config() -> ml_collections.ConfigDict:
-    config = task_config.base_config()
-    config.gait.double_support = 0.75      # s (skate paper)
-    config.gait.single_support = 1.0       # s, left foot in swing (skate paper)
-    config.command.lin_vel_x = (0.15, 1.05)   # m/s (skate paper: [0, 1]; ours covers the
-                                              # 0.2–1.0 m/s eval grid with a margin)
-    config.command.lin_vel_y = (0.0, 0.0)
-    config.command.yaw_rate = (0.0, 0.0)
-    config.command.zero_probability = 0.0  # (choice) U(0, 1) already holds slow commands
-    config.reset.joint_noise = 0.01        # rad (choice: half of walk's, the right sole starts
-                                           # flat on a 12 mm deck)
-    config.reward.scales.update(SKATE_REWARD_SCALES)
-    config.reward.scales.update(SKATE_CLOCK_SCALES)
-    config.reward.deck_tracking_sigma = 0.05   # (m/s)², (rad/s)² (choice): 0.1 m/s of error
-    # costs 18 % of the deck terms (Barkour's 0.25 costs 4 %); the CoM terms r1/r2 keep 0.25,
-    # so a robot standing still at a 1 m/s command still feels a gradient.
-    config.reward.contact_full_force_share = 0.15   # (choice) a pushing left foot carries
-    # 10–30 % of the weight (the rider stays on the deck); Singh's m·g/2 scored a real push < 0
-    config.reward.air_time = {"threshold": 0.5,   # s: half the commanded 1.0 s swing
-                              "cap": 1.0}         # s: the commanded swing
-    config.reward.right_foot_speed_cap = 1.0   # (m/s)², the top command squared
-    config.reward.right_foot_speed_relative_to_deck = True
-    # (choice) The right foot's stance clock (r11) reads its speed over the deck, the frame it
-    # stands in; in the world frame r11 would fight r3 and deck tracking whenever the board moves.
-    config.heading = {
-        # (choice, as legged_gym's heading command) a heading target per episode: the start
-        # heading plus a small offset; the yaw-rate command is gain × the heading error,
-        # clipped, so the policy observes where the board should turn.
-        "target_offset": (-0.2, 0.2),   # rad
-        "gain": 1.0,                    # (rad/s) per rad
-        "max_yaw_rate": 0.3,            # rad/s
-    }
-    config.on_deck = {
-        "margin_xy": 0.03,       # m the sole centre may overhang the deck outline
-        "max_height": 0.03,      # m of sole above the grip tape that still counts as on deck
-        "max_off_time": 0.3,     # s off the deck that ends the episode (choice: shorter than a
-                                 # push, longer than one bounce of the foot)
-        "flat_tolerance": 0.1,   # rad between sole and deck normals that still counts as flat
-    }
-    return config
-
-
-class Skate(LeggedTask):
+class Skate(Task):
     name = "skate"
-    scene_name = "skate"
+    scene = "skate"
     # (choice) γ = 0.99: a 100-step (2 s) horizon spans the 1.75 s push cycle. At 0.97 (0.66 s)
     # a fall that follows a lifted foot 1–1.5 s later is discounted to a quarter: after 8M steps
     # the rider lifted its left foot early, leaned over the board and fell at the end of each
     # swing (docs/reward_audit.md, "Discount").
     discounting = 0.99
+    key_metrics = ("deck_speed_error", "right_foot_on_deck", "left_clock_agreement")
+    table_columns = ("survival_rate", "speed_error_mps", "mean_deck_speed_mps",
+                     "deck_speed_p5_p95_mps", "right_foot_on_deck", "clock_agreement",
+                     "pushes_per_cycle", "air_time_per_swing_s", "longest_air_per_swing_s",
+                     "heading_drift_deg_per_10m", "slip_distance_m", "distance_m",
+                     "mech_power_W")
+    speed_metric = ("deck_speed", "deck speed (m/s)")
+    contact_rows = (("left foot on ground", "left_foot_contact"),
+                    ("right foot on deck", "right_foot_on_deck"))
 
     @classmethod
     def default_config(cls) -> ml_collections.ConfigDict:
-        return default_config()
+        config = task_config.base_config()
+        config.reward.scales = cls.default_scales()
+        config.gait.double_support = 0.75      # s (skate paper)
+        config.gait.single_support = 1.0       # s, left foot in swing (skate paper)
+        config.command.lin_vel_x = (0.15, 1.05)   # m/s (skate paper: [0, 1]; ours covers the
+                                                  # 0.2–1.0 m/s eval grid with a margin)
+        config.command.lin_vel_y = (0.0, 0.0)
+        config.command.yaw_rate = (0.0, 0.0)
+        config.command.zero_probability = 0.0  # (choice) U(0, 1) already holds slow commands
+        config.reset.joint_noise = 0.01        # rad (choice: half of walk's, the right sole
+                                               # starts flat on a 12 mm deck)
+        config.reward.deck_tracking_sigma = 0.05   # (m/s)², (rad/s)² (choice): 0.1 m/s of error
+        # costs 18 % of the deck terms (Barkour's 0.25 costs 4 %); the CoM terms r1/r2 keep 0.25,
+        # so a robot standing still at a 1 m/s command still feels a gradient.
+        config.reward.contact_full_force_share = 0.15   # (choice) a pushing left foot carries
+        # 10–30 % of the weight (the rider stays on the deck); Singh's m·g/2 scored a real push < 0
+        config.reward.air_time = {"threshold": 0.5,   # s: half the commanded 1.0 s swing
+                                  "cap": 1.0}         # s: the commanded swing
+        config.reward.right_foot_speed_cap = 1.0   # (m/s)², the top command squared
+        config.reward.right_foot_speed_relative_to_deck = True
+        # (choice) The right foot's stance clock (r11) reads its speed over the deck, the frame
+        # it stands in; in the world frame r11 would fight r3 and deck tracking whenever the
+        # board moves.
+        config.heading = {
+            # (choice, as legged_gym's heading command) a heading target per episode: the start
+            # heading plus a small offset; the yaw-rate command is gain × the heading error,
+            # clipped, so the policy observes where the board should turn.
+            "target_offset": (-0.2, 0.2),   # rad
+            "gain": 1.0,                    # (rad/s) per rad
+            "max_yaw_rate": 0.3,            # rad/s
+        }
+        config.on_deck = {
+            "margin_xy": 0.03,       # m the sole centre may overhang the deck outline
+            "max_height": 0.03,      # m of sole above the grip tape still counted as on deck
+            "max_off_time": 0.3,     # s off the deck that ends the episode (choice: shorter
+                                     # than a push, longer than one bounce of the foot)
+            "flat_tolerance": 0.1,   # rad between sole and deck normals still counted as flat
+        }
+        return config
 
     @classmethod
-    def reward_terms(cls) -> tuple[str, ...]:
-        return super().reward_terms() + tuple(SKATE_REWARD_SCALES)
+    def gait_schedule(cls, config) -> gait.GaitSchedule:
+        """Both feet down, then the left foot pushes and swings; the right foot always down."""
+        g = config.gait
+        return gait.GaitSchedule(period=g.double_support + g.single_support, relax=g.relax,
+                                 swing={"left": (g.double_support,
+                                                 g.double_support + g.single_support)})
 
-    def __init__(self, config=None, backend="cpu", **backend_options):
-        super().__init__(config, backend, **backend_options)
+    @classmethod
+    def reward_terms(cls) -> dict[str, RewardTerm]:
+        walking = walking_reward_terms()
+        for name, scale in CLOCK_SCALES.items():
+            walking[name] = RewardTerm(walking[name].func, scale, walking[name].inputs)
+        return {**walking, **_skate_terms()}
+
+    @classmethod
+    def observation_parts(cls) -> list[ObsPart]:
+        return super().observation_parts() + [ObsPart("deck_pos", 3, "position", "deck_pos"),
+                                              ObsPart("deck_linvel", 3, "velocity", "deck_vel"),
+                                              ObsPart("deck_angvel", 3, "velocity", "deck_vel")]
+
+    def validate(self):
         c = self.config
         if not c.reward.deck_tracking_sigma > 0:
             task_config.fail("reward.deck_tracking_sigma", c.reward.deck_tracking_sigma,
@@ -118,100 +162,120 @@ class Skate(LeggedTask):
         if not 0 < c.reward.contact_full_force_share <= 1:
             task_config.fail("reward.contact_full_force_share", c.reward.contact_full_force_share,
                              "must be in (0, 1] of the robot's weight")
-        self._max_off_steps = int(round(self.config.on_deck.max_off_time / self.dt))
 
-    def _schedule(self) -> gait.GaitSchedule:
-        g = self.config.gait
-        schedule = gait.skate_schedule(g.double_support, g.single_support)
-        return gait.GaitSchedule(schedule.period, schedule.swing, g.relax)
-
-    def observation_layout(self):
-        return super().observation_layout() + [("deck_pos", 3), ("deck_linvel", 3),
-                                               ("deck_angvel", 3)]
-
-    # -- deck readings ----------------------------------------------------------------------
-    def _deck(self, m):
-        s = lambda name: self._sensor(m.sensordata, name)   # noqa: E731
-        site = board.DECK_SITE
-        return (s(f"{site}_framepos"), s(f"{site}_framequat"), s(f"{site}_framelinvel"),
-                s(f"{site}_frameangvel"))
-
-    def right_foot_on_deck(self, m, readings):
-        pos, quat, _, _ = self._deck(m)
-        return sole_on_deck(readings.sole_pos[1], readings.foot_force[1], pos, quat,
-                            self.config.on_deck, self.config.contact_force)
-
-    def _task_info(self, rng):
+    # -- episode state -----------------------------------------------------------------------
+    def sample_episode(self, rng):
+        import jax
+        import jax.numpy as jnp
         low, high = self.config.heading.target_offset
         return {"off_deck_steps": jnp.zeros((), jnp.int32), "on_deck": jnp.ones((), bool),
                 "heading_target": jax.random.uniform(rng, minval=low, maxval=high)}
 
-    def deck_heading(self, m):
-        return roll_pitch_yaw(self._deck(m)[1])[2]
+    def episode_state(self, xp=np):
+        return {"off_deck_steps": xp.zeros((), xp.int32), "on_deck": xp.ones((), bool),
+                "heading_target": xp.zeros(())}
 
-    def _update_command(self, m, readings, info):
+    # -- shared by the JAX task and the deploy runner ----------------------------------------
+    def read_task(self, s, xp):
+        site = board.DECK_SITE
+        return {"deck_pos": s(f"{site}_framepos"), "deck_quat": s(f"{site}_framequat"),
+                "deck_linvel": s(f"{site}_framelinvel"), "deck_angvel": s(f"{site}_frameangvel"),
+                "right_sole_quat": s("right_sole_framequat")}
+
+    def observe_task(self, r, noised, xp):
+        d = r.task
+        return [noised("deck_pos", to_heading(d["deck_pos"] - r.base_pos, r.yaw, xp)),
+                noised("deck_linvel", to_heading(d["deck_linvel"], r.yaw, xp)),
+                noised("deck_angvel", to_heading(d["deck_angvel"], r.yaw, xp))]
+
+    def steer(self, r, info, xp):
         """ψ̇_cmd = clip(gain · wrap(ψ_target − ψ_deck), ±max): the board holds its heading."""
         h = self.config.heading
-        return info["command"].at[2].set(heading_yaw_rate_command(
-            info["heading_target"], self.deck_heading(m), h.gain, h.max_yaw_rate))
+        _, _, deck_yaw = roll_pitch_yaw(r.task["deck_quat"], xp)
+        yaw_rate = heading_yaw_rate_command(info["heading_target"], deck_yaw, h.gain,
+                                            h.max_yaw_rate, xp)
+        return xp.concatenate([info["command"][:2], xp.asarray(yaw_rate)[None]])
 
-    def _task_obs(self, m, readings, rng):
-        pos, _, linvel, angvel = self._deck(m)
-        n = self.config.noise
-        k_pos, k_lin, k_ang = jax.random.split(rng, 3)
-        return [to_heading(pos - readings.base_pos, readings.yaw) + self._noise(k_pos, (3,), n.deck_pos),
-                to_heading(linvel, readings.yaw) + self._noise(k_lin, (3,), n.deck_vel),
-                to_heading(angvel, readings.yaw) + self._noise(k_ang, (3,), n.deck_vel)]
+    def right_foot_on_deck(self, r, xp):
+        d = r.task
+        return sole_on_deck(r.sole_pos[1], r.foot_force[1], d["deck_pos"], d["deck_quat"],
+                            self.config.on_deck, self.config.contact_force, xp)
 
-    def _foot_speed(self, m, readings, swing):
+    def task_termination(self, r, info, xp):
+        on_deck = self.right_foot_on_deck(r, xp)
+        off = xp.where(on_deck, 0, info["off_deck_steps"] + 1)
+        max_off = int(round(self.config.on_deck.max_off_time / self.dt))
+        return off > max_off, {"off_deck_steps": off, "on_deck": on_deck}
+
+    def foot_speed(self, r, swing, xp=None):
         """The right foot over the deck (it stands there); the left foot over the ground in
         stance (a planted push foot is still; a scuffing one is not) and over the deck in swing
         (a foot carried along by the board is not swinging)."""
-        over_ground = super()._foot_speed(m, readings, swing)
-        over_deck = jnp.linalg.norm(readings.sole_linvel - self._deck(m)[2], axis=-1)
-        left = jnp.where(swing[0] > 0, over_deck[0], over_ground[0])
+        over_ground = super().foot_speed(r, swing, xp)
+        xp = xp or frames._jnp()
+        over_deck = xp.linalg.norm(r.sole_linvel - r.task["deck_linvel"], axis=-1)
+        left = xp.where(swing[0] > 0, over_deck[0], over_ground[0])
         right = (over_deck[1] if self.config.reward.right_foot_speed_relative_to_deck
                  else over_ground[1])
-        return jnp.stack([left, right])
+        return xp.stack([left, right])
 
-    def _task_termination(self, m, readings, info):
-        on_deck = self.right_foot_on_deck(m, readings)
-        off = jnp.where(on_deck, 0, info["off_deck_steps"] + 1)
-        return off > self._max_off_steps, {"off_deck_steps": off, "on_deck": on_deck}
+    def task_metrics(self, r, info, xp):
+        d = r.task
+        _, _, deck_yaw = roll_pitch_yaw(d["deck_quat"], xp)
+        speed = to_heading(d["deck_linvel"], deck_yaw, xp)[0]
+        flat = sole_flat_on_deck(d["right_sole_quat"], d["deck_quat"],
+                                 self.config.on_deck.flat_tolerance, xp)
+        f32 = xp.float32
+        return {"deck_speed": speed, "deck_speed_error": xp.abs(speed - info["command"][0]),
+                "right_foot_on_deck": info["on_deck"].astype(f32),
+                "right_foot_flat": (flat & info["on_deck"]).astype(f32),
+                "deck_x": d["deck_pos"][0], "deck_y": d["deck_pos"][1],
+                "right_foot_slip": xp.linalg.norm(d["deck_linvel"][:2] - r.sole_linvel[1, :2]),
+                "heading": deck_yaw, "deck_yaw_rate": d["deck_angvel"][2]}
 
-    def _task_terms(self, m, readings, info, swing, in_contact):
-        r = self.config.reward
-        _, _, linvel, angvel = self._deck(m)
-        deck_heading = to_heading(linvel, readings.yaw)
-        return {
-            "deck_linvel_tracking": R.deck_linvel_tracking(info["command"][:2], deck_heading[:2],
-                                                           r.deck_tracking_sigma),
-            "deck_yaw_rate_tracking": R.deck_yaw_rate_tracking(info["command"][2], angvel[2],
-                                                               r.deck_tracking_sigma),
-            "left_foot_air_time": R.foot_air_time(info["in_contact"][0], in_contact[0],
-                                                  info["air_steps"][0], self.dt,
-                                                  r.air_time.threshold, r.air_time.cap),
-            "right_foot_speed_on_deck": R.right_foot_speed_on_deck(
-                readings.sole_linvel[1], info["on_deck"], r.right_foot_speed_cap),
-            "right_foot_slip_on_deck": R.right_foot_slip_on_deck(linvel[:2],
-                                                                 readings.sole_linvel[1, :2]),
-            "right_foot_rotation_on_deck": R.right_foot_rotation_on_deck(
-                angvel[:2], readings.sole_angvel[1, :2]),
+    # -- per episode -------------------------------------------------------------------------
+    def episode_metrics(self, records, alive, terminated, dt):
+        """The common row plus the ride: deck speed against the command (after the first
+        cycle), clock agreement, pushes and air time of the left foot, heading drift, slip."""
+        from skaterl import metrics as M
+        period = self.schedule.period
+        after_push = M.after_first_cycle(alive, dt, period)
+        lengths = alive.sum(axis=1).astype(int)
+        speed, command = records["deck_speed"], records["command_speed"]
+        on_deck = records["right_foot_on_deck"]
+        left, swing = records["left_foot_contact"], records["left_swing"]
+        touchdowns = M.touchdowns(left > 0.5, int(round(M.TOUCHDOWN_AIR_TIME / dt))) * alive
+        cycles = np.maximum(lengths * dt / period, 1e-9)
+        heading = np.unwrap(records["heading"], axis=1)
+        turned = np.abs(M.last(heading, alive) - heading[:, 0])
+        distance = np.hypot(M.last(records["deck_x"], alive) - records["deck_x"][:, 0],
+                            M.last(records["deck_y"], alive) - records["deck_y"][:, 0])
+        agreement = M.per_world_mean(M.clock_agreement(left, swing), after_push)
+        air, longest_air = M.air_time_per_swing(left, swing, after_push, dt)
+        per_episode = {
+            "mean_deck_speed_mps": M.per_world_mean(speed, after_push),
+            "speed_error_mps": M.per_world_mean(np.abs(speed - command), after_push),
+            "clock_agreement": agreement,
+            "touchdowns_per_cycle": touchdowns.sum(axis=1) / cycles,
+            "air_time_per_swing_s": air,
+            "heading_drift_deg_per_10m": np.degrees(turned) * 10.0 / np.maximum(distance, 1.0),
         }
-
-    def _task_metric_names(self):
-        return ("deck_speed", "deck_speed_error", "right_foot_on_deck", "right_foot_flat",
-                "right_foot_slip", "heading", "deck_yaw_rate", "deck_x", "deck_y")
-
-    def _task_metrics(self, m, readings, info):
-        pos, quat, linvel, angvel = self._deck(m)
-        _, _, deck_yaw = roll_pitch_yaw(quat)
-        speed = to_heading(linvel, deck_yaw)[0]
-        sole_quat = self._sensor(m.sensordata, "right_sole_framequat")
-        flat = sole_flat_on_deck(sole_quat, quat, self.config.on_deck.flat_tolerance)
-        return {"deck_speed": speed, "deck_speed_error": jnp.abs(speed - info["command"][0]),
-                "right_foot_on_deck": info["on_deck"].astype(jnp.float32),
-                "right_foot_flat": (flat & info["on_deck"]).astype(jnp.float32),
-                "deck_x": pos[0], "deck_y": pos[1],
-                "right_foot_slip": jnp.linalg.norm(linvel[:2] - readings.sole_linvel[1, :2]),
-                "heading": deck_yaw, "deck_yaw_rate": angvel[2]}
+        return {
+            **M.common(records, alive, terminated, dt),
+            "clock_agreement": float(np.mean(agreement)),
+            "air_time_per_swing_s": float(np.mean(air)),
+            "longest_air_per_swing_s": float(np.mean(longest_air)),
+            "heading_drift_deg_per_10m": float(np.mean(per_episode["heading_drift_deg_per_10m"])),
+            "deck_speed_p5_p95_mps": [float(np.quantile(per_episode["mean_deck_speed_mps"], q))
+                                      for q in (0.05, 0.95)],
+            "per_episode": {k: [round(float(x), 4) for x in v] for k, v in per_episode.items()},
+            "speed_error_mps": M.masked_mean(np.abs(speed - command), after_push),
+            "mean_deck_speed_mps": M.masked_mean(speed, after_push),
+            "right_foot_on_deck": M.masked_mean(on_deck, alive),
+            "right_foot_flat": M.masked_mean(records["right_foot_flat"], alive),
+            "slip_distance_m": float(np.mean(np.sum(records["right_foot_slip"] * on_deck * alive,
+                                                    axis=1) * dt)),
+            "pushes_per_cycle": float(np.mean(touchdowns.sum(axis=1) / cycles)),
+            "heading_drift_deg": float(np.degrees(np.mean(turned))),
+            "distance_m": M.travelled(records["deck_x"], records["deck_y"], alive),
+        }

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import zipfile
 from pathlib import Path
@@ -29,7 +30,8 @@ class CheckpointError(ValueError):
 
 def _leaves(tree):
     paths_leaves, treedef = jax.tree_util.tree_flatten_with_path(tree)
-    return [jax.tree_util.keystr(p) for p, _ in paths_leaves], [l for _, l in paths_leaves], treedef
+    return ([jax.tree_util.keystr(p) for p, _ in paths_leaves],
+            [leaf for _, leaf in paths_leaves], treedef)
 
 
 def save(directory: Path, iteration: int, tree, meta: dict, process_index: int = 0,
@@ -121,7 +123,8 @@ def load(path: Path, template, expect: dict, process_index: int = 0):
             arrays = [data[f"leaf_{saved[name]:05d}"] if name in saved else np.asarray(want)
                       for name, want in zip(paths, leaves)]
     except FileNotFoundError:
-        raise CheckpointError(f"checkpoint {path} has no arrays for process {process_index}") from None
+        raise CheckpointError(f"checkpoint {path} has no arrays for process "
+                              f"{process_index}") from None
     except (zipfile.BadZipFile, KeyError, ValueError, OSError, EOFError) as e:
         raise CheckpointError(f"checkpoint file {file} is corrupt: {e}") from None
     for name, want, got in zip(paths, leaves, arrays):
@@ -130,3 +133,61 @@ def load(path: Path, template, expect: dict, process_index: int = 0):
             raise CheckpointError(f"checkpoint {path}: {name} is {got.dtype}{list(got.shape)}, "
                                   f"expected {want.dtype}{list(want.shape)}")
     return jax.tree_util.tree_unflatten(treedef, arrays), meta
+
+
+def _keys(keystr: str) -> tuple:
+    """The keys of a `jax.tree_util.keystr` path: `.a['b'][0]` → ("a", "b", 0)."""
+    keys = []
+    for attr, name, index in re.findall(r"\.(\w+)|\['([^']*)'\]|\[(\d+)\]", keystr):
+        keys.append(int(index) if index else attr or name)
+    return tuple(keys)
+
+
+def read_subtree(path: Path, prefix: tuple, process_index: int = 0) -> dict:
+    """The arrays of checkpoint `path` under `prefix` (keys as `_keys` gives them), as nested
+    dicts keyed by the rest of each path, without building the run's state."""
+    path = Path(path)
+    meta = read_meta(path)
+    file = path / f"process_{process_index}.npz"
+    tree: dict = {}
+    try:
+        with np.load(file, allow_pickle=False) as data:
+            for i, name in enumerate(meta["paths"]):
+                keys = _keys(name)
+                if keys[:len(prefix)] != tuple(prefix):
+                    continue
+                node = tree
+                for key in keys[len(prefix):-1]:
+                    node = node.setdefault(key, {})
+                node[keys[-1]] = data[f"leaf_{i:05d}"]
+    except FileNotFoundError:
+        raise CheckpointError(f"checkpoint {path} has no arrays for process "
+                              f"{process_index}") from None
+    except (zipfile.BadZipFile, KeyError, ValueError, OSError, EOFError) as e:
+        raise CheckpointError(f"checkpoint file {file} is corrupt: {e}") from None
+    if not tree:
+        raise CheckpointError(f"checkpoint {path} holds nothing under {'.'.join(map(str, prefix))}")
+    return tree
+
+
+# Where a run's state (`train.run`: the PPO training state of `train.ppo`) keeps the actor and
+# the observation normaliser, each leaf with a leading device axis.
+POLICY_PARAMS = ("train", "params", "policy", "params")
+NORMALIZER = ("train", "normalizer")
+
+
+def read_policy(path: Path) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray, np.ndarray,
+                                     dict]:
+    """Device 0's actor layers (kernels, biases, in order), the normaliser's mean and std, and
+    the checkpoint's meta, from checkpoint `path`."""
+    layers = read_subtree(path, POLICY_PARAMS)
+    norm = read_subtree(path, NORMALIZER)
+    try:
+        names = sorted(layers, key=lambda name: int(str(name).rsplit("_", 1)[1]))
+        kernels = [layers[n]["kernel"][0] for n in names]
+        biases = [layers[n]["bias"][0] for n in names]
+        mean, std = norm["mean"][0], norm["std"][0]
+    except (KeyError, IndexError, ValueError) as e:
+        raise CheckpointError(f"checkpoint {path} holds no actor in the expected layout "
+                              f"(hidden_<i> kernel/bias, normaliser mean/std): {e}") from None
+    return kernels, biases, mean, std, read_meta(path)

@@ -35,8 +35,6 @@ from skaterl.train import ppo as ppo_lib
 
 PACKAGES = ("skaterl", "mujoco", "mujoco-mjx", "jax", "jaxlib", "brax", "flax", "optax",
             "ml_collections", "numpy")
-KEY_METRICS = {"skate": ("deck_speed_error", "right_foot_on_deck", "left_clock_agreement"),
-               "walk": ("speed_error",)}
 
 
 class TrainingDiverged(RuntimeError):
@@ -269,7 +267,7 @@ def train(config, run_dir: Path | None = None, resume: bool = False, progress: b
         eval_env, algo.networks, params, config.run.num_eval_envs, config.run.eval_length, k))
     eval_key = jax.random.fold_in(key, 1)
     total = layout.iterations * layout.steps_per_iteration
-    keys = KEY_METRICS.get(config.task, ())
+    keys = tasks.task_class(config.task).key_metrics
     bar = None
     if progress and lead:
         from tqdm import tqdm
