@@ -94,8 +94,9 @@ def _assert_agree(model, reference, other):
     about 1 cm by step 50 (4 ms steps), the same in float64, and does not shrink with
     pyramidal cones or without friction loss. The feet are statically indeterminate supports,
     so forces and impulsive velocities differ more than the motion does. Real mistakes are
-    larger (at 4 ms steps): 4 instead of 5 substeps gave 5 cm, another control sequence 13 cm, reversed actuator
-    order 1.6 m after 50 steps. Wheel angles count as rolled distance (rad × radius).
+    larger (at 4 ms steps): 4 instead of 5 substeps gave 5 cm, another control sequence 13 cm,
+    reversed actuator order 1.6 m after 50 steps. Wheel angles count as rolled distance
+    (rad × radius).
     """
     positions = _sensor_columns(model, _POSITION_SENSORS)
     velocities = _sensor_columns(model, _VELOCITY_SENSORS)

@@ -145,7 +145,8 @@ def run(task="skate", preset="cpu", iterations=3, overrides=(), out=None, log=pr
               "steps_per_iteration": steps, "env_steps_per_s": rows,
               "ppo_over_physics": rows["ppo"] / rows["physics"],
               "physics_inside_ppo_steps_per_s": inside_ppo,
-              "ppo_over_physics_inside_ppo": None if inside_ppo is None else rows["ppo"] / inside_ppo,
+              "ppo_over_physics_inside_ppo": (None if inside_ppo is None
+                                              else rows["ppo"] / inside_ppo),
               "time_shares": shares,
               "machine": bench._machine()}
     if out is not None:

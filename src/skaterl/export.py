@@ -20,7 +20,8 @@ OPSET = 17
 def folded_first_layer(policy: Policy) -> tuple[np.ndarray, np.ndarray]:
     w, b = policy.kernels[0], policy.biases[0]
     scale = 1.0 / policy.obs_std
-    return (w * scale[:, None]).astype(np.float32), (b - (policy.obs_mean * scale) @ w).astype(np.float32)
+    return ((w * scale[:, None]).astype(np.float32),
+            (b - (policy.obs_mean * scale) @ w).astype(np.float32))
 
 
 def to_onnx(policy: Policy):
@@ -49,7 +50,8 @@ def to_onnx(policy: Policy):
               helper.make_node("Tanh", ["loc"], ["action"])]
     graph = helper.make_graph(
         nodes, "skaterl_policy",
-        [helper.make_tensor_value_info("obs", TensorProto.FLOAT, ["batch", policy.observation_size])],
+        [helper.make_tensor_value_info("obs", TensorProto.FLOAT,
+                                       ["batch", policy.observation_size])],
         [helper.make_tensor_value_info("action", TensorProto.FLOAT, ["batch", n])], inits)
     model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", OPSET)],
                               producer_name="skaterl")

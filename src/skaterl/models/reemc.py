@@ -115,7 +115,8 @@ def add_reemc(parent_body, spec: mujoco.MjSpec) -> mujoco.MjsBody:
             joint = link.joint
             servo = reemc.servo_for(joint.name)
             body.add_joint(name=joint.name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=(0, 0, 1),
-                           range=(joint.lower, joint.upper), limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+                           range=(joint.lower, joint.upper),
+                           limited=mujoco.mjtLimited.mjLIMITED_TRUE,
                            armature=servo.armature, damping=servo.damping,
                            frictionloss=servo.frictionloss)
             act = spec.add_actuator(name=joint.name.removesuffix("_joint"), target=joint.name,

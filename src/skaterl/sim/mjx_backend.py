@@ -36,8 +36,9 @@ class MjxBackend(Backend):
         params = self.check_params(params)
         if not params:
             return self.mjx_model
-        return self.mjx_model.replace(**{name: jnp.asarray(value, getattr(self.mjx_model, name).dtype)
-                                         for name, value in params.items()})
+        return self.mjx_model.replace(**{
+            name: jnp.asarray(value, getattr(self.mjx_model, name).dtype)
+            for name, value in params.items()})
 
     def init(self, qpos, qvel, ctrl, params=None) -> SimState:
         data = self._new_data()
@@ -101,8 +102,8 @@ def _candidate_pairs(model: mujoco.MjModel):
             bodies = frozenset((int(model.body_weldid[model.geom_bodyid[i]]),
                                 int(model.body_weldid[model.geom_bodyid[j]])))
             if compatible and weld[i] != weld[j] and bodies not in excluded:
-                condim = (model.geom_condim[i] if model.geom_priority[i] > model.geom_priority[j]
-                          else model.geom_condim[j] if model.geom_priority[j] > model.geom_priority[i]
+                pi, pj = model.geom_priority[i], model.geom_priority[j]
+                condim = (model.geom_condim[i] if pi > pj else model.geom_condim[j] if pj > pi
                           else max(model.geom_condim[i], model.geom_condim[j]))
                 pairs.append((i, j, int(condim)))
     pairs += [(int(model.pair_geom1[k]), int(model.pair_geom2[k]), int(model.pair_dim[k]))

@@ -131,7 +131,8 @@ class PPO:
             value=self.networks.value_network.init(k_value))
         train = TrainState(
             params=params,
-            normalizer=running_statistics.init_state(specs.Array((obs_size,), jnp.dtype("float32"))),
+            normalizer=running_statistics.init_state(
+                specs.Array((obs_size,), jnp.dtype("float32"))),
             opt_state=self.optimizer.init(params), env_steps=jnp.zeros((), jnp.int32))
         n = self.layout.local_devices
         first = process_index * n
