@@ -28,3 +28,14 @@ def test_a_tapping_foot_agrees_half_the_time_and_flies_in_short_hops():
     total, longest = metrics.air_time_per_swing(contact, swing, np.ones_like(swing), DT)
     assert 0.4 < agreement < 0.6
     assert 0.45 < total[0] < 0.55 and longest[0] <= 0.04 + 1e-9
+
+
+def test_table_headers_drop_the_unit_suffix_and_keep_the_words():
+    columns = ("mean_deck_speed_mps", "deck_speed_p5_p95_mps", "air_time_per_swing_s",
+               "mean_episode_s")
+    row = {"mean_deck_speed_mps": 0.2, "deck_speed_p5_p95_mps": [0.1, 0.3],
+           "air_time_per_swing_s": 0.5, "mean_episode_s": 2.0}
+    header, line = metrics.format_table(columns, {"0.50": row}).splitlines()
+    assert header.split()[2:] == ["mean_deck_speed", "deck", "p5–p95", "air_time/swing",
+                                  "mean_episode"]
+    assert line.split() == ["0.50", "0.200", "0.10–0.30", "0.500", "2.000"]

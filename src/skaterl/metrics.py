@@ -8,6 +8,8 @@ including each world's last step before termination. numpy only.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 
@@ -101,8 +103,9 @@ def alive_mask(done: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def format_table(columns: tuple[str, ...], rows: dict[str, dict]) -> str:
     """`rows` maps the command speed (as text) to a task's `episode_metrics`; `columns` are the
     task's `table_columns`."""
-    short = {c: (c.replace("_mps", "").replace("_deg", "°").replace("right_foot_", "rf_")
-                 .replace("_per_", "/").replace("_s", "").replace("longest_air", "max_air")
+    # Headers: the unit suffix m/s or s dropped, common words shortened.
+    short = {c: (re.sub(r"_(mps|s)$", "", c).replace("_deg", "°").replace("right_foot_", "rf_")
+                 .replace("_per_", "/").replace("longest_air", "max_air")
                  .replace("deck_speed_p5_p95", "deck p5–p95").replace("heading_drift", "drift")
                  .replace("touchdowns", "td").replace("pushes", "push"))
              for c in columns}
