@@ -105,9 +105,10 @@ def _parity_setup():
 
 
 def test_deploy_runner_builds_the_tasks_observation_clock_and_metrics_over_5s():
-    """5 s of the JAX skate task under the shipped policy; after every control step the deploy
-    runner is given the same physics state and builds its observation, clock, command and
-    per-step metrics with its own numpy calls of the task's functions."""
+    """5 s of the JAX skate task, 2.5 s under the shipped policy, then toppled by a fixed action;
+    after every control step the deploy runner is given the same physics state and builds its
+    observation, clock, command and per-step metrics with its own numpy calls of the task's
+    functions."""
     shipped, config = _parity_setup()
     env = tasks.make("skate", config)
     reset, step = jax.jit(env.reset), jax.jit(env.step)
@@ -128,7 +129,9 @@ def test_deploy_runner_builds_the_tasks_observation_clock_and_metrics_over_5s():
             worst[part.group] = max(worst[part.group], err)
         if k == steps:
             break
-        action = np.clip(shipped.act(obs), -1.0, 1.0)
+        # The shipped policy stands; from 2.5 s every joint is driven to +1 so that the rider
+        # topples and the right foot leaves the deck (the episode does not end, see above).
+        action = np.clip(shipped.act(obs), -1.0, 1.0) if k < steps // 2 else np.ones(12)
         state = step(state, jnp.asarray(action))
         m = state.pipeline_state.measurements
         runner.data.qpos[:], runner.data.qvel[:] = np.asarray(m.qpos), np.asarray(m.qvel)
