@@ -61,3 +61,13 @@ def test_bad_schedules_are_refused():
         gait.GaitSchedule(period=1.0, swing={"middle": (0.0, 0.5)})
     with pytest.raises(ValueError, match="swing window"):
         gait.GaitSchedule(period=1.0, swing={"left": (0.6, 0.4)})
+
+
+def test_a_swing_curriculum_shortens_the_left_swing_from_its_start():
+    ts = np.arange(0.0, 1.75, 0.005)
+    for scale in (0.2, 0.6):
+        left = np.array([np.asarray(gait.indicators(SKATE, jnp.asarray(t / SKATE.period), jnp,
+                                                    jnp.float32(scale)))[0] for t in ts])
+        assert np.mean(left > 0) * SKATE.period == pytest.approx(scale * 1.0, abs=0.02)
+        assert left[int(round((0.75 + 0.5 * scale) / 0.005))] == pytest.approx(1.0)
+        assert left[int(round((0.75 + scale + 0.1) / 0.005))] == pytest.approx(-1.0)

@@ -235,3 +235,21 @@ def test_skate_trains_on_warp_with_randomisation_and_auto_reset():
         assert np.all(np.isfinite(state.obs)) and np.all(np.isfinite(state.reward))
         assert not np.any(np.asarray(state.metrics["diverged"]))
     assert finished >= 1
+
+
+def test_the_swing_curriculum_grows_with_training_steps_across_resets_and_only_in_training():
+    config = _quiet("skate", episode_length=1)      # every step ends an episode
+    config.gait.swing_curriculum = {"start": 0.2, "env_steps": (0, 100)}
+    env = tasks.make("skate", config, curriculum_worlds=50)   # 50 env steps per world step
+    state = env.reset(jax.random.PRNGKey(0))
+    scales = [float(state.info["swing_scale"])]
+    for _ in range(3):
+        state = env.step(state, jnp.zeros(12))
+        scales.append(float(state.metrics["swing_scale"]))
+    np.testing.assert_allclose(scales, [0.2, 0.6, 1.0, 1.0], atol=1e-6)
+    assert int(state.info["world_steps"]) == 3 and float(state.done) == 1.0
+    plain = tasks.make("skate", config)               # evaluation: the full swing
+    assert "swing_scale" not in plain.reset(jax.random.PRNGKey(0)).info
+    with pytest.raises(ValueError, match="swing_curriculum.start"):
+        config.gait.swing_curriculum.start = 0.0
+        tasks.make("skate", config)

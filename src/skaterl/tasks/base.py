@@ -41,7 +41,12 @@ class LeggedTask(Env):
     """A task declaration run in JAX: `LeggedTask(Skate, config, backend="cpu")`."""
 
     def __init__(self, task: type[Task], config: ml_collections.ConfigDict | None = None,
-                 backend: str = "cpu", **backend_options):
+                 backend: str = "cpu", curriculum_worlds: int | None = None,
+                 **backend_options):
+        """`curriculum_worlds`: the number of worlds training runs (all devices and hosts),
+        given only by training. It turns on the swing curriculum (`gait.swing_curriculum`),
+        which follows each world's own step count × this number; without it (evaluation,
+        tests, deploy parity) every episode has the full swing."""
         config = task.default_config() if config is None else config
         self.terms = task.reward_terms()
         task_config.validate(config, tuple(self.terms))
@@ -70,6 +75,9 @@ class LeggedTask(Env):
         self.task.validate()
         self.schedule = self.task.schedule
         self._scales = {k: float(v) for k, v in config.reward.scales.items()}
+        curriculum = config.gait.swing_curriculum
+        self._curriculum_worlds = (int(curriculum_worlds) if curriculum_worlds
+                                   and curriculum.start < 1.0 else None)
 
     # -- Brax Env interface ---------------------------------------------------------------
     @property
@@ -133,8 +141,20 @@ class LeggedTask(Env):
         obs = self._observe(readings, info, k_obs)
         zero = jnp.zeros(())
         metrics = {name: zero for name in self.metric_names()}
+        if self._curriculum_worlds:
+            # Lifetime counters of the world: outside `_episode_info`, so no reset clears them.
+            info.update(world_steps=jnp.zeros((), jnp.int32),
+                        swing_scale=self.swing_scale(jnp.zeros((), jnp.int32)))
         return State(pipeline_state=physics, obs=obs, reward=zero, done=zero, metrics=metrics,
                      info=info)
+
+    def swing_scale(self, world_steps):
+        """The swing curriculum's share of the full swing after `world_steps` of this world."""
+        c = self.config.gait.swing_curriculum
+        begin, end = (float(v) for v in c.env_steps)
+        env_steps = world_steps.astype(jnp.float32) * self._curriculum_worlds
+        progress = jnp.clip((env_steps - begin) / max(end - begin, 1.0), 0.0, 1.0)
+        return jnp.where(env_steps >= end, 1.0, c.start + (1.0 - c.start) * progress)
 
     # -- readings and observation ---------------------------------------------------------
     def _read(self, m) -> Readings:
@@ -162,6 +182,7 @@ class LeggedTask(Env):
     def metric_names(self) -> tuple[str, ...]:
         return (tuple(f"reward/{k}" for k in self._scales)
                 + ("terminated", "reward_clipped", "diverged")
+                + (("swing_scale",) if self._curriculum_worlds else ())
                 + tuple(self._step_metric_names()))
 
     def _step_metric_names(self) -> tuple[str, ...]:
@@ -184,7 +205,7 @@ class LeggedTask(Env):
         readings = self._read(m)
         info["phase"] = gait.advance(info["phase"], self.dt, self.schedule.period, jnp)
         info["command"] = task.steer(readings, info, jnp)
-        swing = gait.indicators(self.schedule, info["phase"], jnp)
+        swing = gait.indicators(self.schedule, info["phase"], jnp, info.get("swing_scale", 1.0))
         in_contact = readings.foot_force > self.config.contact_force
         task_ended, task_info = task.task_termination(readings, info, jnp)
         info.update(task_info)
@@ -202,6 +223,9 @@ class LeggedTask(Env):
 
     def step(self, state: State, action: jax.Array) -> State:
         info = dict(state.info)
+        if self._curriculum_worlds:
+            info["world_steps"] = info["world_steps"] + 1
+            info["swing_scale"] = self.swing_scale(info["world_steps"])
         rng, k_obs, k_shove, k_dir, k_next, k_cmd = jax.random.split(info["rng"], 6)
         action = jnp.clip(action, -1.0, 1.0)
         target = jnp.clip(self.default_pose + self.config.action_scale * action,
@@ -236,6 +260,7 @@ class LeggedTask(Env):
                        reward_clipped=(sum(metrics[f"reward/{k}"] for k in terms) < 0).astype(
                            jnp.float32),
                        diverged=diverged.astype(jnp.float32),
+                       **({"swing_scale": info["swing_scale"]} if self._curriculum_worlds else {}),
                        **self.task.step_metrics(readings, info, in_contact, swing, jnp))
         # A diverged world's readings are garbage (not only NaN): its metrics read 0, but for
         # `diverged` itself.

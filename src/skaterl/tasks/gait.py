@@ -67,8 +67,9 @@ def _smoothstep(x, xp):
     return x * x * (3.0 - 2.0 * x)
 
 
-def swing_indicator(schedule: GaitSchedule, foot: str, phase, xp=None):
-    """+1 in the foot's swing window, −1 in stance, smooth across the edges."""
+def swing_indicator(schedule: GaitSchedule, foot: str, phase, xp=None, scale=1.0):
+    """+1 in the foot's swing window, −1 in stance, smooth across the edges. `scale` (a number
+    or an array, in (0, 1]) shortens the swing from its start: a swing curriculum."""
     xp = xp or _jnp()
     phase = xp.asarray(phase)
     window = schedule.window(foot)
@@ -77,10 +78,11 @@ def swing_indicator(schedule: GaitSchedule, foot: str, phase, xp=None):
     start, length = window
     if length >= 1.0:
         return xp.ones_like(phase)
-    half = schedule.relax * min(length, 1.0 - length)
+    length = length * scale
+    half = schedule.relax * xp.minimum(length, 1.0 - length)
     # Position measured from the swing's start, wrapped so the swing sits in the middle.
     u = xp.mod(phase - start - length / 2 + 0.5, 1.0) - 0.5 + length / 2
-    if half == 0.0:
+    if schedule.relax == 0.0:
         membership = ((u >= 0) & (u < length)).astype(phase.dtype)
     else:
         membership = (_smoothstep((u + half) / (2 * half), xp)
@@ -88,7 +90,7 @@ def swing_indicator(schedule: GaitSchedule, foot: str, phase, xp=None):
     return 2.0 * membership - 1.0
 
 
-def indicators(schedule: GaitSchedule, phase, xp=None):
-    """Swing indicators of (left, right), shape (2,)."""
+def indicators(schedule: GaitSchedule, phase, xp=None, scale=1.0):
+    """Swing indicators of (left, right), shape (2,); `scale` as in `swing_indicator`."""
     xp = xp or _jnp()
-    return xp.stack([swing_indicator(schedule, foot, phase, xp) for foot in FEET])
+    return xp.stack([swing_indicator(schedule, foot, phase, xp, scale) for foot in FEET])

@@ -39,9 +39,11 @@ def _skate_terms() -> dict[str, RewardTerm]:
             s.reward.deck_tracking_sigma)),
         # (choice) a 1.0 s swing earns +0.1 per cycle, each tap under 0.1 s costs ~0.08
         # (×dt, at touchdown)
+        # (the swing curriculum shortens both with the swing)
         "left_foot_air_time": RewardTerm(R.foot_air_time, 10.0, lambda s: (
             s.info["in_contact"][0], s.in_contact[0], s.info["air_steps"][0], s.task.dt,
-            s.reward.air_time.threshold, s.reward.air_time.cap)),
+            s.reward.air_time.threshold * s.info.get("swing_scale", 1.0),
+            s.reward.air_time.cap * s.info.get("swing_scale", 1.0))),
         # (choice) ≈ the 0.4 m/s ride worth one stance score
         "right_foot_speed_on_deck": RewardTerm(R.right_foot_speed_on_deck, 0.5, lambda s: (
             s.readings.sole_linvel[1], s.info["on_deck"], s.reward.right_foot_speed_cap)),
@@ -93,6 +95,11 @@ class Skate(Task):
         config.reward.scales = cls.default_scales()
         config.gait.double_support = 0.75      # s (skate paper)
         config.gait.single_support = 1.0       # s, left foot in swing (skate paper)
+        # (choice) A swing curriculum: the left foot's swing starts at 0.2 s (the short lifts a
+        # rider learning to stand makes anyway) and grows to the full 1.0 s over 2M–16M env
+        # steps. With the full swing from the start the rider learnt to stand on both feet and
+        # tap (v4), or lifted the foot, leaned and fell (v3): docs/reward_audit.md.
+        config.gait.swing_curriculum = {"start": 0.2, "env_steps": (2_000_000, 16_000_000)}
         config.command.lin_vel_x = (0.15, 1.05)   # m/s (skate paper: [0, 1]; ours covers the
                                                   # 0.2–1.0 m/s eval grid with a margin)
         config.command.lin_vel_y = (0.0, 0.0)

@@ -241,6 +241,7 @@ def train(config, run_dir: Path | None = None, resume: bool = False, progress: b
 
     layout = ppo_lib.Layout.of(config.ppo, jax.device_count(), jax.local_device_count())
     env = tasks.make(config.task, config.env, backend=config.backend,
+                     curriculum_worlds=config.ppo.num_envs,
                      **sim.batch_options(config.backend, config.ppo.num_envs // layout.num_devices))
     algo = ppo_lib.PPO(env, config.ppo, layout)
     key = jax.random.PRNGKey(config.seed)
