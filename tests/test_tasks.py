@@ -237,19 +237,27 @@ def test_skate_trains_on_warp_with_randomisation_and_auto_reset():
     assert finished >= 1
 
 
-def test_the_swing_curriculum_grows_with_training_steps_across_resets_and_only_in_training():
+def test_the_curriculum_shortens_the_swing_and_stiffens_the_trucks_only_while_training():
     config = _quiet("skate", episode_length=1)      # every step ends an episode
-    config.gait.swing_curriculum = {"start": 0.2, "env_steps": (0, 100)}
+    config.curriculum = {"env_steps": (0, 100), "swing_start": 0.2, "truck_stiffness_start": 20.0}
     env = tasks.make("skate", config, curriculum_worlds=50)   # 50 env steps per world step
+    trucks = env._randomize_index.truck_joints
+    nominal = env.model.jnt_stiffness[trucks]
     state = env.reset(jax.random.PRNGKey(0))
     scales = [float(state.info["swing_scale"])]
+    stiffness = [np.asarray(state.info["params"]["jnt_stiffness"])[trucks] / nominal]
     for _ in range(3):
         state = env.step(state, jnp.zeros(12))
         scales.append(float(state.metrics["swing_scale"]))
+        stiffness.append(np.asarray(state.info["params"]["jnt_stiffness"])[trucks] / nominal)
+    # The step count survives the resets that end every episode here.
     np.testing.assert_allclose(scales, [0.2, 0.6, 1.0, 1.0], atol=1e-6)
+    np.testing.assert_allclose(np.array(stiffness)[:, 0], [20.0, 20.0 ** 0.5, 1.0, 1.0],
+                               rtol=1e-5)
     assert int(state.info["world_steps"]) == 3 and float(state.done) == 1.0
-    plain = tasks.make("skate", config)               # evaluation: the full swing
-    assert "swing_scale" not in plain.reset(jax.random.PRNGKey(0)).info
-    with pytest.raises(ValueError, match="swing_curriculum.start"):
-        config.gait.swing_curriculum.start = 0.0
+    plain = tasks.make("skate", config)               # evaluation: the task itself
+    info = plain.reset(jax.random.PRNGKey(0)).info
+    assert "swing_scale" not in info and "jnt_stiffness" not in info["params"]
+    with pytest.raises(ValueError, match="curriculum.swing_start"):
+        config.curriculum.swing_start = 0.0
         tasks.make("skate", config)

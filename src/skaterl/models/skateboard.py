@@ -102,6 +102,8 @@ def add_skateboard(parent_body, spec: mujoco.MjSpec, pos=(0.0, 0.0, None),
             wheel.add_geom(name=f"{name}_wheel", type=mujoco.mjtGeom.mjGEOM_SPHERE,
                            size=(r, 0, 0), contype=0, conaffinity=FLOOR_BIT, condim=3, group=3,
                            density=0, friction=(params.wheel_friction, 0.0, 0.0),
+                           solref=params.wheel_contact_solref,
+                           solimp=(*params.wheel_contact_solimp, 0.5, 2.0),
                            rgba=(0.8, 0.3, 0.3, 0.4))
             wheel.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=(r, w / 2, 0),
                            quat=(math.sqrt(0.5), math.sqrt(0.5), 0, 0), contype=0,

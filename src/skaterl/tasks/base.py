@@ -44,9 +44,9 @@ class LeggedTask(Env):
                  backend: str = "cpu", curriculum_worlds: int | None = None,
                  **backend_options):
         """`curriculum_worlds`: the number of worlds training runs (all devices and hosts),
-        given only by training. It turns on the swing curriculum (`gait.swing_curriculum`),
-        which follows each world's own step count × this number; without it (evaluation,
-        tests, deploy parity) every episode has the full swing."""
+        given only by training. It turns on the curriculum (`config.curriculum`), which follows
+        each world's own step count × this number; without it (evaluation, tests, deploy
+        parity) every episode is the task itself."""
         config = task.default_config() if config is None else config
         self.terms = task.reward_terms()
         task_config.validate(config, tuple(self.terms))
@@ -75,9 +75,9 @@ class LeggedTask(Env):
         self.task.validate()
         self.schedule = self.task.schedule
         self._scales = {k: float(v) for k, v in config.reward.scales.items()}
-        curriculum = config.gait.swing_curriculum
-        self._curriculum_worlds = (int(curriculum_worlds) if curriculum_worlds
-                                   and curriculum.start < 1.0 else None)
+        c = config.curriculum
+        self._curriculum_worlds = (int(curriculum_worlds) if curriculum_worlds and (
+            c.swing_start != 1.0 or c.truck_stiffness_start != 1.0) else None)
 
     # -- Brax Env interface ---------------------------------------------------------------
     @property
@@ -104,7 +104,7 @@ class LeggedTask(Env):
         return self.task.sample_command(rng)
 
     # -- reset ----------------------------------------------------------------------------
-    def _episode_info(self, rng, command=None) -> dict:
+    def _episode_info(self, rng, command=None, progress=None) -> dict:
         """Everything an episode starts with besides physics: command, clock, histories."""
         k_cmd, k_phase, k_params, k_shove, k_task, rng = jax.random.split(rng, 6)
         phase = (jax.random.uniform(k_phase) if self.config.reset.random_phase
@@ -119,7 +119,8 @@ class LeggedTask(Env):
                 "task_steps": jnp.zeros((), jnp.int32), "command_steps": jnp.zeros((), jnp.int32),
                 "truncation": jnp.zeros(()),
                 "params": randomize.sample_params(self.model, self._randomize_index,
-                                                  self.config.domain_randomization, k_params),
+                                                  self.config.domain_randomization, k_params,
+                                                  self._truck_factor(progress)),
                 "shove_countdown": self._shove_interval(k_shove),
                 **self.task.sample_episode(k_task)}
 
@@ -131,7 +132,8 @@ class LeggedTask(Env):
     def reset(self, rng: jax.Array, command: jax.Array | None = None) -> State:
         """A new episode; `command` (ẋ, ẏ, ψ̇) held instead of a drawn one when given."""
         k_pose, k_info, k_obs = jax.random.split(rng, 3)
-        info = self._episode_info(k_info, command)
+        start = jnp.zeros(()) if self._curriculum_worlds else None
+        info = self._episode_info(k_info, command, start)
         noise = self.config.reset.joint_noise
         qpos = jnp.asarray(self.home_qpos).at[self.index.qpos].add(
             jax.random.uniform(k_pose, (self.action_size,), minval=-noise, maxval=noise))
@@ -142,19 +144,28 @@ class LeggedTask(Env):
         zero = jnp.zeros(())
         metrics = {name: zero for name in self.metric_names()}
         if self._curriculum_worlds:
-            # Lifetime counters of the world: outside `_episode_info`, so no reset clears them.
-            info.update(world_steps=jnp.zeros((), jnp.int32),
-                        swing_scale=self.swing_scale(jnp.zeros((), jnp.int32)))
+            # The world's lifetime step count: outside `_episode_info`, so no reset clears it.
+            info.update(world_steps=jnp.zeros((), jnp.int32), curriculum=start,
+                        swing_scale=self._swing_scale(start))
         return State(pipeline_state=physics, obs=obs, reward=zero, done=zero, metrics=metrics,
                      info=info)
 
-    def swing_scale(self, world_steps):
-        """The swing curriculum's share of the full swing after `world_steps` of this world."""
-        c = self.config.gait.swing_curriculum
-        begin, end = (float(v) for v in c.env_steps)
+    # -- training curriculum ----------------------------------------------------------------
+    def curriculum_progress(self, world_steps):
+        """p ∈ [0, 1] after `world_steps` of this world (× the worlds training runs)."""
+        begin, end = (float(v) for v in self.config.curriculum.env_steps)
         env_steps = world_steps.astype(jnp.float32) * self._curriculum_worlds
-        progress = jnp.clip((env_steps - begin) / max(end - begin, 1.0), 0.0, 1.0)
-        return jnp.where(env_steps >= end, 1.0, c.start + (1.0 - c.start) * progress)
+        return jnp.where(env_steps >= end, 1.0,
+                         jnp.clip((env_steps - begin) / max(end - begin, 1.0), 0.0, 1.0))
+
+    def _swing_scale(self, progress):
+        start = self.config.curriculum.swing_start
+        return start + (1.0 - start) * progress
+
+    def _truck_factor(self, progress):
+        if progress is None:
+            return None
+        return self.config.curriculum.truck_stiffness_start ** (1.0 - progress)
 
     # -- readings and observation ---------------------------------------------------------
     def _read(self, m) -> Readings:
@@ -182,7 +193,7 @@ class LeggedTask(Env):
     def metric_names(self) -> tuple[str, ...]:
         return (tuple(f"reward/{k}" for k in self._scales)
                 + ("terminated", "reward_clipped", "diverged")
-                + (("swing_scale",) if self._curriculum_worlds else ())
+                + (("curriculum", "swing_scale") if self._curriculum_worlds else ())
                 + tuple(self._step_metric_names()))
 
     def _step_metric_names(self) -> tuple[str, ...]:
@@ -223,9 +234,11 @@ class LeggedTask(Env):
 
     def step(self, state: State, action: jax.Array) -> State:
         info = dict(state.info)
+        progress = None
         if self._curriculum_worlds:
             info["world_steps"] = info["world_steps"] + 1
-            info["swing_scale"] = self.swing_scale(info["world_steps"])
+            progress = self.curriculum_progress(info["world_steps"])
+            info.update(curriculum=progress, swing_scale=self._swing_scale(progress))
         rng, k_obs, k_shove, k_dir, k_next, k_cmd = jax.random.split(info["rng"], 6)
         action = jnp.clip(action, -1.0, 1.0)
         target = jnp.clip(self.default_pose + self.config.action_scale * action,
@@ -260,7 +273,8 @@ class LeggedTask(Env):
                        reward_clipped=(sum(metrics[f"reward/{k}"] for k in terms) < 0).astype(
                            jnp.float32),
                        diverged=diverged.astype(jnp.float32),
-                       **({"swing_scale": info["swing_scale"]} if self._curriculum_worlds else {}),
+                       **({"curriculum": progress, "swing_scale": info["swing_scale"]}
+                          if self._curriculum_worlds else {}),
                        **self.task.step_metrics(readings, info, in_contact, swing, jnp))
         # A diverged world's readings are garbage (not only NaN): its metrics read 0, but for
         # `diverged` itself.
@@ -268,7 +282,7 @@ class LeggedTask(Env):
                                 jnp.nan_to_num(jnp.asarray(v, jnp.float32)))
                    for k, v in metrics.items()}
 
-        fresh = self._episode_info(k_next)
+        fresh = self._episode_info(k_next, progress=progress)
         fresh.pop("truncation")
         info.update({k: jax.tree.map(lambda new, old: jnp.where(done, new, old), v, info[k])
                      for k, v in fresh.items()})

@@ -25,11 +25,12 @@ def base_config() -> ml_collections.ConfigDict:
         "episode_length": 1000,      # control steps = 20 s (Barkour)
         "action_scale": 0.3,         # rad per unit action around the default pose (Barkour)
         "gait": {"double_support": 0.35, "single_support": 0.75,   # s (walking paper)
-                 "relax": 0.1,       # fraction of a segment used by each clock edge (Singh)
-                 # Training only: the swing starts at `start` × its length and grows linearly
-                 # to the full swing between the two totals of env steps (all worlds) of
-                 # `env_steps`. start = 1.0: no curriculum. Evaluation always runs the full swing.
-                 "swing_curriculum": {"start": 1.0, "env_steps": (0, 0)}},
+                 "relax": 0.1},      # fraction of a segment used by each clock edge (Singh)
+        # Training only (evaluation always runs the task itself): progress p goes linearly from
+        # 0 to 1 between the two totals of env steps (all worlds) in `env_steps`. The swing is
+        # swing_start + (1 − swing_start)·p of its length; the truck stiffness of each new
+        # episode is multiplied by truck_stiffness_start^(1 − p). Both at 1.0: no curriculum.
+        "curriculum": {"env_steps": (0, 0), "swing_start": 1.0, "truck_stiffness_start": 1.0},
         "command": {
             "lin_vel_x": (-0.3, 1.0),        # m/s (walking paper)
             "lin_vel_y": (-0.3, 0.3),        # m/s
@@ -116,11 +117,14 @@ def validate(config, reward_terms: tuple[str, ...]) -> None:
     for key in ("double_support", "single_support"):
         if not config.gait[key] > 0:
             fail(f"gait.{key}", config.gait[key], "must be > 0 s")
-    curriculum = config.gait.swing_curriculum
-    if not 0 < curriculum.start <= 1:
-        fail("gait.swing_curriculum.start", curriculum.start,
-             "must be in (0, 1] of the swing (1 = no curriculum)")
-    check_range("gait.swing_curriculum.env_steps", curriculum.env_steps, lower=0.0)
+    curriculum = config.curriculum
+    if not 0 < curriculum.swing_start <= 1:
+        fail("curriculum.swing_start", curriculum.swing_start,
+             "must be in (0, 1] of the swing (1 = full swing from the start)")
+    if not curriculum.truck_stiffness_start > 0:
+        fail("curriculum.truck_stiffness_start", curriculum.truck_stiffness_start,
+             "must be > 0 (a factor on the truck stiffness; 1 = none)")
+    check_range("curriculum.env_steps", curriculum.env_steps, lower=0.0)
     for key in ("lin_vel_x", "lin_vel_y", "yaw_rate"):
         check_range(f"command.{key}", config.command[key])
     if not 0 <= config.command.zero_probability <= 1:

@@ -70,8 +70,10 @@ def _uniform(rng, bounds, shape=()):
     return jax.random.uniform(rng, shape, minval=low, maxval=high)
 
 
-def sample_params(model: mujoco.MjModel, index: ModelIndex, config, rng: jax.Array) -> dict:
-    """One world's overrides; empty when every switch is off (the base model is used)."""
+def sample_params(model: mujoco.MjModel, index: ModelIndex, config, rng: jax.Array,
+                  truck_factor=None) -> dict:
+    """One world's overrides; empty when every switch is off (the base model is used).
+    `truck_factor` multiplies the drawn truck stiffness (the training curriculum's stiff start)."""
     params = {}
     keys = iter(jax.random.split(rng, 8))
     if config.friction.enabled:
@@ -97,8 +99,10 @@ def sample_params(model: mujoco.MjModel, index: ModelIndex, config, rng: jax.Arr
     if config.robot_masses.enabled or config.board_mass.enabled:
         params["body_mass"] = jnp.asarray(model.body_mass) * mass_scale
         params["body_inertia"] = jnp.asarray(model.body_inertia) * mass_scale[:, None]
-    if config.truck_stiffness.enabled and index.truck_joints.size:
-        scale = _uniform(next(keys), config.truck_stiffness.scale)
+    if index.truck_joints.size and (config.truck_stiffness.enabled or truck_factor is not None):
+        scale = (_uniform(next(keys), config.truck_stiffness.scale)
+                 if config.truck_stiffness.enabled else 1.0)
+        scale = scale * (1.0 if truck_factor is None else truck_factor)
         params["jnt_stiffness"] = (jnp.asarray(model.jnt_stiffness)
                                    .at[index.truck_joints].multiply(scale))
     if config.actuator_gains.enabled:

@@ -65,9 +65,14 @@ def _skate_terms() -> dict[str, RewardTerm]:
 # terms (3.0 each); a policy that taps its foot every 60 ms loses almost nothing by ignoring the
 # clock. Measured with scripted motions (`tasks.scripted`, `bench/reward_audit.py`), these
 # weights make a clock-following push earn the most per step; see docs/reward_audit.md.
-CLOCK_SCALES = {
+WALKING_SCALES = {
     "gait_contact_force": 1.0,         # (choice) r10: a third of a tracking term per foot
     "gait_swing_speed": 1.0,           # (choice) r11
+    # (choice) 10× the walking paper's −0.01. At −0.01 the riders jittered at 50 Hz: the sole
+    # forces jumped 0–1300 N from one step to the next while the soles hardly moved (with no
+    # action they are steady), so the left foot's contact flickered whatever the clock said,
+    # and the penalty was 1 % of the reward. A smooth 1 s swing costs ~1e-4 of a step here.
+    "action_rate": -0.1,
 }
 
 
@@ -95,16 +100,21 @@ class Skate(Task):
         config.reward.scales = cls.default_scales()
         config.gait.double_support = 0.75      # s (skate paper)
         config.gait.single_support = 1.0       # s, left foot in swing (skate paper)
-        # (choice) A swing curriculum: the left foot's swing starts at 0.2 s (the short lifts a
-        # rider learning to stand makes anyway) and grows to the full 1.0 s over 2M–16M env
-        # steps. With the full swing from the start the rider learnt to stand on both feet and
-        # tap (v4), or lifted the foot, leaned and fell (v3): docs/reward_audit.md.
-        config.gait.swing_curriculum = {"start": 0.2, "env_steps": (2_000_000, 16_000_000)}
         config.command.lin_vel_x = (0.15, 1.05)   # m/s (skate paper: [0, 1]; ours covers the
                                                   # 0.2–1.0 m/s eval grid with a margin)
         config.command.lin_vel_y = (0.0, 0.0)
         config.command.yaw_rate = (0.0, 0.0)
         config.command.zero_probability = 0.0  # (choice) U(0, 1) already holds slow commands
+        # (choice) A training curriculum over 2M–16M env steps. On one foot the rider is an
+        # inverted pendulum on the board's roll spring: ~90 N·m/rad at the deck against
+        # m·g·h ≈ 560 N·m/rad, unstable within ~0.3 s without active balance
+        # (docs/reward_audit.md, "One foot on the board"). So training starts with trucks 20×
+        # stiffer, where a still rider can stand on one foot, and a 0.2 s swing (the short
+        # lifts a rider learning to stand makes anyway), and ends on the real board and swing.
+        # With neither, the rider learnt to stand on both feet and tap (v4) or lifted the
+        # foot, leaned and fell (v3).
+        config.curriculum = {"env_steps": (2_000_000, 16_000_000), "swing_start": 0.2,
+                             "truck_stiffness_start": 20.0}
         config.reset.joint_noise = 0.01        # rad (choice: half of walk's, the right sole
                                                # starts flat on a 12 mm deck)
         config.reward.deck_tracking_sigma = 0.05   # (m/s)², (rad/s)² (choice): 0.1 m/s of error
@@ -147,7 +157,7 @@ class Skate(Task):
     @classmethod
     def reward_terms(cls) -> dict[str, RewardTerm]:
         walking = walking_reward_terms()
-        for name, scale in CLOCK_SCALES.items():
+        for name, scale in WALKING_SCALES.items():
             walking[name] = RewardTerm(walking[name].func, scale, walking[name].inputs)
         return {**walking, **_skate_terms()}
 
