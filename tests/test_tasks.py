@@ -254,6 +254,9 @@ def test_the_curriculum_shortens_the_swing_and_stiffens_the_trucks_only_while_tr
     np.testing.assert_allclose(scales, [0.2, 0.6, 1.0, 1.0], atol=1e-6)
     np.testing.assert_allclose(np.array(stiffness)[:, 0], [20.0, 20.0 ** 0.5, 1.0, 1.0],
                                rtol=1e-5)
+    dofs = env._randomize_index.truck_dofs        # damped alike: the same time constant
+    np.testing.assert_allclose(np.asarray(state.info["params"]["dof_damping"])[dofs],
+                               env.model.dof_damping[dofs], rtol=1e-5)
     assert int(state.info["world_steps"]) == 3 and float(state.done) == 1.0
     plain = tasks.make("skate", config)               # evaluation: the task itself
     info = plain.reset(jax.random.PRNGKey(0)).info

@@ -33,6 +33,7 @@ class ModelIndex:
     robot_bodies: np.ndarray
     board_bodies: np.ndarray
     truck_joints: np.ndarray
+    truck_dofs: np.ndarray
 
     @classmethod
     def of(cls, model: mujoco.MjModel) -> ModelIndex:
@@ -62,7 +63,8 @@ class ModelIndex:
                    deck_geom=geom(board.DECK_GEOM),
                    wheel_dofs=np.array([d for d in wheels if d is not None], int),
                    robot_bodies=body_ids(reemc.BASE_LINK.name),
-                   board_bodies=body_ids(board.DECK_BODY), truck_joints=np.array(trucks, int))
+                   board_bodies=body_ids(board.DECK_BODY), truck_joints=np.array(trucks, int),
+                   truck_dofs=np.array([model.jnt_dofadr[j] for j in trucks], int))
 
 
 def _uniform(rng, bounds, shape=()):
@@ -73,7 +75,9 @@ def _uniform(rng, bounds, shape=()):
 def sample_params(model: mujoco.MjModel, index: ModelIndex, config, rng: jax.Array,
                   truck_factor=None) -> dict:
     """One world's overrides; empty when every switch is off (the base model is used).
-    `truck_factor` multiplies the drawn truck stiffness (the training curriculum's stiff start)."""
+    `truck_factor` multiplies the drawn truck stiffness and the truck damping (the training
+    curriculum's stiff start; the damping keeps the spring's time constant, without which the
+    explicit spring of a light hanger diverges at the 5 ms step)."""
     params = {}
     keys = iter(jax.random.split(rng, 8))
     if config.friction.enabled:
@@ -105,6 +109,9 @@ def sample_params(model: mujoco.MjModel, index: ModelIndex, config, rng: jax.Arr
         scale = scale * (1.0 if truck_factor is None else truck_factor)
         params["jnt_stiffness"] = (jnp.asarray(model.jnt_stiffness)
                                    .at[index.truck_joints].multiply(scale))
+        if truck_factor is not None:
+            params["dof_damping"] = (jnp.asarray(model.dof_damping)
+                                     .at[index.truck_dofs].multiply(truck_factor))
     if config.actuator_gains.enabled:
         scale = _uniform(next(keys), config.actuator_gains.kp_scale, (model.nu,))
         kp = jnp.asarray(model.actuator_gainprm[:, 0]) * scale
