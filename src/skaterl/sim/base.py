@@ -40,11 +40,16 @@ class SimState:
 
     physics: Any
     measurements: Measurements
-    diverged: jax.Array      # () bool: qpos or qvel not finite; reset this world
+    diverged: jax.Array      # () bool: qpos or qvel not finite or beyond MAX_STATE; reset
+
+
+# No body or joint here moves 1 km or 1000 m/s (rad/s) in an episode; a world beyond that has
+# blown up without reaching inf (a stiff spring launching the board) and is reset as one.
+MAX_STATE = 1e3
 
 
 def is_diverged(qpos: jax.Array, qvel: jax.Array) -> jax.Array:
-    return ~(jnp.all(jnp.isfinite(qpos)) & jnp.all(jnp.isfinite(qvel)))
+    return ~(jnp.all(jnp.abs(qpos) < MAX_STATE) & jnp.all(jnp.abs(qvel) < MAX_STATE))
 
 
 class Backend(abc.ABC):
