@@ -277,3 +277,13 @@ def test_the_skate_discount_horizon_outlasts_the_swing(preset):
     config = train.make_config("skate", preset)
     horizon_s = config.env.ctrl_dt / (1.0 - config.ppo.discounting)
     assert horizon_s > config.env.gait.single_support + config.env.gait.double_support
+
+
+def test_a_run_saved_before_the_curriculum_resumes_without_one():
+    from skaterl.train import config as train_config
+    saved = json.loads(json.dumps(train.make_config("skate", "cpu").to_dict()))
+    assert saved["env"]["curriculum"]["swing_start"] < 1.0       # today's runs have one
+    del saved["env"]["curriculum"]
+    old = train_config.from_dict(saved)
+    assert old.env.curriculum.swing_start == 1.0
+    assert old.env.curriculum.truck_stiffness_start == 1.0

@@ -163,4 +163,8 @@ def from_dict(saved: dict) -> ml_collections.ConfigDict:
                 node[key] = value
 
     merge(config, {k: v for k, v in saved.items() if k not in ("versions", "git_commit")}, "")
+    if "curriculum" not in saved.get("env", {}):
+        # A run saved before the training curriculum existed trained without one: it resumes so.
+        config.env.curriculum = {"env_steps": (0, 0), "swing_start": 1.0,
+                                 "truck_stiffness_start": 1.0}
     return config
