@@ -175,8 +175,11 @@ class WarpBackend(MjxBackend):
         mjx_model = mjx.put_model(self._warp_model, device=self.device, impl=self.impl)
         self.mjx_model = mjx_model.replace(opt=mjx_model.opt.replace(
             _impl=mjx_model.opt._impl.replace(warn_overflow=self._lost)))
-        self._data = mjx.make_data(self._warp_model, device=self.device, impl=self.impl,
-                                   naconmax=self.naconmax, njmax=self.njmax)
+        data = mjx.make_data(self._warp_model, device=self.device, impl=self.impl,
+                             naconmax=self.naconmax, njmax=self.njmax)
+        # Uncommitted, so that pmap may place it on every device it runs on: jax >= 0.12
+        # refuses an array closed over by a pmapped function and committed to one device.
+        self._data = jax.tree.map(lambda x: jax.device_put(np.asarray(x)), data)
 
     def _new_data(self) -> mjx.Data:
         return self._data
