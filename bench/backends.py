@@ -6,7 +6,7 @@ The same as `skaterl bench`; prints the table and writes JSON (default bench/res
 import argparse
 
 import skaterl  # noqa: F401
-from skaterl import bench
+from skaterl.perf import backends
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)
@@ -17,8 +17,8 @@ if __name__ == "__main__":
                              "enough for 25,000 physics steps)")
     parser.add_argument("--out", default="bench/results.json")
     args = parser.parse_args()
-    print(bench.HEADER)
-    result = bench.run(backends=args.backends, batch_sizes=tuple(args.batch),
-                       control_steps=args.steps, out=args.out)
+    print(backends.HEADER)
+    result = backends.run(backends=args.backends, batch_sizes=tuple(args.batch),
+                          control_steps=args.steps, out=args.out)
     print()
-    print(bench.format_table(result))
+    print(backends.format_table(result))

@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from skaterl import evaluate, metrics, policy
+from skaterl.deploy import policy
+from skaterl.eval import evaluate, metrics
 
 
 def trace(row, width: int) -> str:

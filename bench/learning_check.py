@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 import skaterl  # noqa: F401
-from skaterl import plots
+from skaterl.eval import plots
 
 KEYS = ("episode_length", "episode_reward", "deck_speed_error", "right_foot_on_deck")
 

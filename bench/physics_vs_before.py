@@ -6,7 +6,7 @@ import argparse
 import pathlib
 
 import skaterl  # noqa: F401
-from skaterl import bench
+from skaterl.perf import backends
 
 BEFORE = pathlib.Path(__file__).parent / "models/skate_before_issue13.xml"
 
@@ -16,8 +16,8 @@ if __name__ == "__main__":
     parser.add_argument("--backends", nargs="+", default=["cpu"])
     parser.add_argument("--out", default=str(BEFORE.parents[1] / "results_vs_before.json"))
     args = parser.parse_args()
-    print(bench.HEADER)
-    result = bench.run(backends=args.backends, batch_sizes=tuple(args.batch), out=args.out,
-                       baseline=BEFORE)
+    print(backends.HEADER)
+    result = backends.run(backends=args.backends, batch_sizes=tuple(args.batch), out=args.out,
+                          baseline=BEFORE)
     print()
-    print(bench.format_table(result))
+    print(backends.format_table(result))

@@ -1,5 +1,5 @@
 """Shared fixtures: scenes and one smoke training run, built once per session. Rendering picks
-its OpenGL backend itself when a test first renders (skaterl.render.gl_backend)."""
+its OpenGL backend itself when a test first renders (skaterl.view.render.gl_backend)."""
 
 import math
 import os

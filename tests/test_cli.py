@@ -6,8 +6,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from skaterl import cli, demo
+from skaterl import cli
 from skaterl.models import scene
+from skaterl.view import demo
 
 
 def test_demo_stands_on_the_board_and_reports_it(tmp_path, capsys):
@@ -113,7 +114,7 @@ def test_commands_name_the_path_and_the_speed_range_they_were_given(tmp_path, ca
 
 
 def test_play_never_overwrites_an_earlier_output(tmp_path):
-    from skaterl import play
+    from skaterl.view import play
     assert play.free_stem(tmp_path, "skate_0.8mps") == "skate_0.8mps"
     (tmp_path / "skate_0.8mps.mp4").write_bytes(b"earlier")
     (tmp_path / "skate_0.8mps-2_strip.png").write_bytes(b"earlier")
@@ -121,7 +122,7 @@ def test_play_never_overwrites_an_earlier_output(tmp_path):
 
 
 def test_follow_camera_looks_from_behind_left_of_the_heading_and_turns_with_it(skate_scene):
-    from skaterl import render
+    from skaterl.view import render
     data = scene.home_data(skate_scene)
     base = skate_scene.model.body("base_link").id
     camera = render.follow_camera(skate_scene.model)

@@ -11,8 +11,10 @@ import numpy as np
 import pytest
 from brax.training.agents.ppo import networks as ppo_networks
 
-from skaterl import deploy, evaluate, export, policy, tasks
+from skaterl import tasks
 from skaterl.cli import main as cli_main
+from skaterl.deploy import export, policy, sim2sim
+from skaterl.eval import evaluate
 from skaterl.tasks import config as task_config
 from skaterl.train import ppo as ppo_lib
 from skaterl.train.run import load_run_config
@@ -114,8 +116,8 @@ def test_deploy_runner_builds_the_tasks_observation_clock_and_metrics_over_5s():
     reset, step = jax.jit(env.reset), jax.jit(env.step)
     command = np.array([0.5, 0.0, 0.0])
     state = reset(jax.random.PRNGKey(0), jnp.asarray(command))
-    runner = deploy.Runner(shipped, sim_dt=config.sim_dt, command=tuple(command),
-                           episode={"heading_target": 0.1})
+    runner = sim2sim.Runner(shipped, sim_dt=config.sim_dt, command=tuple(command),
+                            episode={"heading_target": 0.1})
     parts = env.task.observation_parts()
     worst = {group: 0.0 for group in PARITY_TOLERANCE}
     worst_metric, on_deck_seen = {}, set()
@@ -174,22 +176,23 @@ def _all_finite(row) -> bool:
 
 
 def test_deploy_sim_runs_the_onnx_policy_at_1khz_and_reports_eval_metrics(exported):
-    result = deploy.deploy_sim(exported, speeds=(0.3, 0.6), seconds=1.0, sim_dt=0.001)
+    result = sim2sim.deploy_sim(exported, speeds=(0.3, 0.6), seconds=1.0, sim_dt=0.001)
     assert result["sim_dt"] == 0.001 and set(result["rows"]) == {"0.30", "0.60"}
     for row in result["rows"].values():
         assert {"survival_rate", "speed_error_mps", "right_foot_on_deck", "slip_distance_m",
                 "pushes_per_cycle", "heading_drift_deg", "distance_m", "mech_power_W"} <= set(row)
         assert _all_finite(row) and 0.0 <= row["clock_agreement"] <= 1.0
-    two = deploy.deploy_sim(exported, speeds=(0.3,), seconds=0.5, sim_dt=0.002, episodes=2)
+    two = sim2sim.deploy_sim(exported, speeds=(0.3,), seconds=0.5, sim_dt=0.002, episodes=2)
     assert two["episodes_per_speed"] == 2
     assert len(two["rows"]["0.30"]["per_episode"]["clock_agreement"]) == 2
-    policy = deploy.load_any(exported)
-    a, b, home = (deploy.Runner(policy, seed=s) for s in (1, 2, None))
+    policy = sim2sim.load_any(exported)
+    a, b, home = (sim2sim.Runner(policy, seed=s) for s in (1, 2, None))
     assert not np.allclose(a.data.qpos, b.data.qpos) and a.time_phase != b.time_phase
     assert home.time_phase == 0.0
     assert "jax" not in subprocess.run(
-        [sys.executable, "-c", "import sys, skaterl.deploy as d; d.deploy_sim(sys.argv[1], (0.5,),"
-         " 0.2); print(' '.join(m for m in sys.modules if m.split('.')[0] == 'jax'))",
+        [sys.executable, "-c", "import sys, skaterl.deploy.sim2sim as d; "
+         "d.deploy_sim(sys.argv[1], (0.5,), 0.2); "
+         "print(' '.join(m for m in sys.modules if m.split('.')[0] == 'jax'))",
          str(exported)], capture_output=True, text=True, check=True).stdout.split()
 
 
@@ -215,7 +218,7 @@ def test_eval_cli_on_a_run_adds_training_curves(smoke_run):
 
 
 def test_play_writes_an_mp4_and_an_eight_frame_strip(exported, tmp_path):
-    from skaterl import play
+    from skaterl.view import play
     result = play.play(exported, tmp_path, speed=0.4, seconds=1.0, width=160, height=120)
     assert os.path.getsize(result["video"]) > 1_000
     import imageio.v3 as iio

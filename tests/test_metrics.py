@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from skaterl import metrics
+from skaterl.eval import metrics
 
 DT = 0.02
 

@@ -6,7 +6,9 @@ import json
 import numpy as np
 import pytest
 
-from skaterl import deploy, evaluate, export, policy, tasks, train
+from skaterl import tasks, train
+from skaterl.deploy import export, policy, sim2sim
+from skaterl.eval import evaluate
 from skaterl.tasks import gait
 from skaterl.tasks.skate import Skate
 
@@ -60,10 +62,10 @@ def test_a_registered_task_trains_evaluates_exports_and_runs_in_deploy_sim(stand
     assert set(StandOnBoard.table_columns) <= set(row) and 0.0 <= row["survival_rate"] <= 1.0
 
     onnx = export.export(pol, tmp_path / "policy.onnx")
-    sim = deploy.deploy_sim(onnx, speeds=(0.0,), seconds=0.4, sim_dt=0.005)
+    sim = sim2sim.deploy_sim(onnx, speeds=(0.0,), seconds=0.4, sim_dt=0.005)
     assert sim["task"] == "stand_on_board"
     assert set(StandOnBoard.table_columns) <= set(sim["rows"]["0.00"])
-    runner = deploy.Runner(deploy.load_any(onnx), sim_dt=0.005, command=(0.0, 0.0, 0.0))
+    runner = sim2sim.Runner(sim2sim.load_any(onnx), sim_dt=0.005, command=(0.0, 0.0, 0.0))
     record = runner.step()
     assert record["left_swing"] == -1.0 and np.isfinite(record["deck_speed"])   # never swings
 

@@ -3,10 +3,10 @@ import numpy as np
 import pytest
 
 from conftest import quat_roll, step_for
-from skaterl import render
 from skaterl.models import scene
 from skaterl.specs import reemc
 from skaterl.specs import skateboard as board
+from skaterl.view import render
 
 
 def _touching(model, data, geom_a, geom_b):

@@ -56,14 +56,14 @@ FACTOR = _number(float, 0, above=True, unit=" (× nominal)")
 
 def _check_policy_args(policy, speeds=(), seconds=None) -> None:
     """Speeds in the policy's trained command range, episodes at least one control step."""
-    from skaterl.play import check_command
+    from skaterl.view.play import check_command
     for speed in speeds:
         check_command(policy.meta, speed)
     check_command(policy.meta, None, seconds)
 
 
 def _demo(args) -> int:
-    from skaterl import render
+    from skaterl.view import render
     print("skaterl: REEM-C on a skateboard (right foot on the deck, left foot on the ground)")
     try:
         render.gl_backend()                  # before mujoco loads
@@ -72,7 +72,7 @@ def _demo(args) -> int:
         print(f"skipped the picture: {err}")
         picture = False
         _import_mujoco_without_gl()
-    from skaterl import demo
+    from skaterl.view import demo
     if picture:
         print(f"wrote {demo.render_scene(pathlib.Path(args.out) / 'skate_scene.png')}")
     report = demo.stand_on_board(args.seconds)
@@ -81,30 +81,30 @@ def _demo(args) -> int:
 
 
 def _render_scene(args) -> int:
-    from skaterl import render
-    render.gl_backend()
-    from skaterl import demo
+    from skaterl.view import render
+    render.gl_backend()              # before mujoco loads
+    from skaterl.view import demo
     print(f"wrote {demo.render_scene(args.out, args.scene, args.camera, args.width, args.height)}")
     return 0
 
 
 def _bench(args) -> int:
-    from skaterl import bench
-    print(bench.HEADER)
-    result = bench.run(scene_name=args.scene, backends=args.backends,
-                       batch_sizes=tuple(args.batch), control_steps=args.steps,
-                       nthread=args.threads, out=args.out, xml=args.xml,
-                       baseline=args.baseline)
+    from skaterl.perf import backends
+    print(backends.HEADER)
+    result = backends.run(scene_name=args.scene, backends=args.backends,
+                          batch_sizes=tuple(args.batch), control_steps=args.steps,
+                          nthread=args.threads, out=args.out, xml=args.xml,
+                          baseline=args.baseline)
     print()
-    print(bench.format_table(result))
+    print(backends.format_table(result))
     print(f"\nwrote {args.out}")
     return 0
 
 
 def _bench_train(args) -> int:
-    from skaterl import bench_train
-    result = bench_train.run(args.task, args.preset, args.iterations, args.set, args.out)
-    print(bench_train.format_result(result))
+    from skaterl.perf import training
+    result = training.run(args.task, args.preset, args.iterations, args.set, args.out)
+    print(training.format_result(result))
     print(f"wrote {args.out}")
     return 0
 
@@ -157,7 +157,9 @@ def _conditions(args) -> dict:
 def _eval(args) -> int:
     from pathlib import Path
 
-    from skaterl import evaluate, metrics, plots, policy, tasks
+    from skaterl import tasks
+    from skaterl.deploy import policy
+    from skaterl.eval import evaluate, metrics, plots
     pol = policy.load(args.policy, task=args.task)
     _check_policy_args(pol, args.speeds, args.seconds)
     out = Path(args.out) if args.out else (
@@ -175,7 +177,7 @@ def _eval(args) -> int:
 
 
 def _play(args) -> int:
-    from skaterl import play
+    from skaterl.view import play
     result = play.play(args.policy, args.out, args.speed, args.seconds, args.width, args.height,
                        args.camera, progress=not args.no_progress)
     falls = (f", {result['falls']} fall(s), the first after {result['first_fall_s']:.1f} s"
@@ -185,7 +187,7 @@ def _play(args) -> int:
 
 
 def _view(args) -> int:
-    from skaterl import play
+    from skaterl.view import play
     play.view(args.policy, args.speed)
     return 0
 
@@ -193,7 +195,7 @@ def _view(args) -> int:
 def _export(args) -> int:
     from pathlib import Path
 
-    from skaterl import export, policy
+    from skaterl.deploy import export, policy
     pol = policy.load(args.source)
     out = Path(args.out) if args.out else Path(args.source) / "policy.onnx"
     export.export(pol, out)
@@ -205,9 +207,11 @@ def _deploy_sim(args) -> int:
     import json
     from pathlib import Path
 
-    from skaterl import deploy, metrics, tasks
-    _check_policy_args(deploy.load_any(args.policy), args.speeds, args.seconds)
-    result = deploy.deploy_sim(args.policy, tuple(args.speeds), args.seconds, args.sim_dt,
+    from skaterl import tasks
+    from skaterl.deploy import sim2sim
+    from skaterl.eval import metrics
+    _check_policy_args(sim2sim.load_any(args.policy), args.speeds, args.seconds)
+    result = sim2sim.deploy_sim(args.policy, tuple(args.speeds), args.seconds, args.sim_dt,
                                args.episodes, args.seed)
     print(f"plain MuJoCo, physics {1 / args.sim_dt:.0f} Hz, control "
           f"{1 / result['ctrl_dt']:.0f} Hz, {args.episodes} × {args.seconds:.0f} s per speed")

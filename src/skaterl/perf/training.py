@@ -25,7 +25,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from skaterl import bench, sim, tasks
+from skaterl import sim, tasks
+from skaterl.perf import backends
 from skaterl.train import config as train_config
 from skaterl.train import ppo as ppo_lib
 
@@ -82,7 +83,7 @@ def run(task="skate", preset="cpu", iterations=3, overrides=(), out=None, log=pr
     rows = {}
 
     timed_steps = 4 * config.ppo.unroll_length        # long enough to time steadily
-    physics = bench.backend_row(config.backend, env.model, n, env.physics.n_substeps,
+    physics = backends.backend_row(config.backend, env.model, n, env.physics.n_substeps,
                                 timed_steps, None)
     rows["physics"] = physics.control_steps_per_s
     log(f"physics  {rows['physics']:>10,.0f} env steps/s  ({config.backend}, {n} worlds, "
@@ -148,7 +149,7 @@ def run(task="skate", preset="cpu", iterations=3, overrides=(), out=None, log=pr
               "ppo_over_physics_inside_ppo": (None if inside_ppo is None
                                               else rows["ppo"] / inside_ppo),
               "time_shares": shares,
-              "machine": bench._machine()}
+              "machine": backends._machine()}
     if out is not None:
         path = pathlib.Path(out)
         path.parent.mkdir(parents=True, exist_ok=True)

@@ -5,7 +5,7 @@
 which is Brax's PPO actor (tanh-normal, mode). Saved as `policy.npz` (weights, mean, std) with
 `policy.json` (what a robot loop needs: observation layout and scales, joint order, default
 pose and limits, action scale, control and physics steps, gait period). Runs in numpy (no JAX)
-or JAX; `skaterl.export` turns it into ONNX.
+or JAX; `skaterl.deploy.export` turns it into ONNX.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import numpy as np
 
 FORMAT = "skaterl-policy"
 VERSION = 1
-SHIPPED = Path(__file__).parent / "assets" / "policies"
+SHIPPED = Path(__file__).parents[1] / "assets" / "policies"
 ONNX_IO = {"onnx_input": "obs", "onnx_output": "action",
            "action_to_target": "clip(default_pose + action_scale * action, joint_low, "
                                "joint_high), joints in joint_names order"}

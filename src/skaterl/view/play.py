@@ -10,7 +10,7 @@ import os
 import time
 from pathlib import Path
 
-from skaterl import render
+from skaterl.view import render
 
 FPS = 25
 STRIP_FRAMES = 8
@@ -32,10 +32,10 @@ def play(source, out_dir: Path, speed: float = 0.8, seconds: float = 10.0, width
     import numpy as np
 
     render.gl_backend()                      # fail in one line before simulating anything
-    from skaterl import deploy
-    policy = deploy.load_any(source)
+    from skaterl.deploy import sim2sim
+    policy = sim2sim.load_any(source)
     check_command(policy.meta, speed, seconds)
-    runner = deploy.Runner(policy, sim_dt=policy.meta["sim_dt"], command=(speed, 0.0, 0.0))
+    runner = sim2sim.Runner(policy, sim_dt=policy.meta["sim_dt"], command=(speed, 0.0, 0.0))
     cameras = list(render.CAMERA_VIEWS) + [runner.model.camera(i).name
                                            for i in range(runner.model.ncam)]
     if camera not in cameras:
@@ -106,10 +106,10 @@ def view(source, speed: float = 0.8) -> None:
                            "`skaterl play` to render a video instead")
     import mujoco.viewer
 
-    from skaterl import deploy
-    policy = deploy.load_any(source)
+    from skaterl.deploy import sim2sim
+    policy = sim2sim.load_any(source)
     check_command(policy.meta, speed)
-    runner = deploy.Runner(policy, sim_dt=policy.meta["sim_dt"], command=(speed, 0.0, 0.0))
+    runner = sim2sim.Runner(policy, sim_dt=policy.meta["sim_dt"], command=(speed, 0.0, 0.0))
     with mujoco.viewer.launch_passive(runner.model, runner.data) as viewer:
         while viewer.is_running():
             start = time.monotonic()

@@ -17,11 +17,13 @@ import jax.numpy as jnp
 import ml_collections
 import numpy as np
 
-from skaterl import EVAL_CONDITIONS, EVAL_SPEEDS, metrics, sim, tasks
+from skaterl import EVAL_CONDITIONS, EVAL_SPEEDS, sim, tasks
+from skaterl.deploy.policy import Policy
+from skaterl.eval import metrics
 from skaterl.models import scene
-from skaterl.policy import Policy
 from skaterl.specs import skateboard as board
 from skaterl.tasks import config as task_config
+
 
 def eval_config(policy: Policy, seconds: float, conditions: dict) -> ml_collections.ConfigDict:
     unknown = sorted(set(conditions) - set(EVAL_CONDITIONS))
@@ -108,7 +110,7 @@ def evaluate(policy: Policy, speeds=EVAL_SPEEDS, episodes: int = 64,
         out.mkdir(parents=True, exist_ok=True)
         (out / "metrics.json").write_text(json.dumps(result, indent=1))
         traces = {k: v[np.arange(len(speeds)) * episodes] for k, v in records.items()}
-        from skaterl import plots
+        from skaterl.eval import plots
         plots.speed_tracking(task, speeds, traces, alive[np.arange(len(speeds)) * episodes], dt,
                              out / "speed_vs_command.png")
         middle = len(speeds) // 2

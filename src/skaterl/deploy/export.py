@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from skaterl.policy import Policy
+from skaterl.deploy.policy import Policy
 
 OPSET = 17
 
@@ -62,7 +62,7 @@ def to_onnx(policy: Policy):
 
 def export(policy: Policy, out: Path) -> Path:
     """Writes `out` (e.g. RUN/policy.onnx), its sidecar `out.with_suffix('.json')` and, beside
-    them, policy.npz: the same policy for numpy/JAX (`skaterl.policy.load`)."""
+    them, policy.npz: the same policy for numpy/JAX (`skaterl.deploy.policy.load`)."""
     import onnx
     out = Path(out)
     policy.save(out.parent)

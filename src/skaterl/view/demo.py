@@ -10,7 +10,7 @@ import pathlib
 import mujoco
 import numpy as np
 
-from skaterl import render
+from skaterl.view import render
 from skaterl.models import scene
 from skaterl.specs import skateboard as board
 

@@ -54,10 +54,10 @@ class OnnxPolicy:
 
 
 def load_any(source):
-    """A policy.onnx (run with onnxruntime) or anything `skaterl.policy.load` takes."""
+    """A policy.onnx (run with onnxruntime) or anything `skaterl.deploy.policy.load` takes."""
     if source is not None and str(source).endswith(".onnx"):
         return OnnxPolicy(Path(source))
-    from skaterl import policy
+    from skaterl.deploy import policy
     return policy.load(source)
 
 
@@ -178,7 +178,7 @@ def deploy_sim(source, speeds=EVAL_SPEEDS, seconds=20.0, sim_dt=0.001,
     """The eval metrics of `source` (a policy.onnx or policy folder) in plain MuJoCo:
     `episodes` per speed; one episode starts from the home pose, more start from seeded joint
     noise and a random clock phase."""
-    from skaterl import metrics
+    from skaterl.eval import metrics
     policy = load_any(source)
     meta = policy.meta
     steps = int(round(seconds / meta["ctrl_dt"]))
