@@ -142,7 +142,7 @@ def test_follow_camera_looks_from_behind_left_of_the_heading_and_turns_with_it(s
 
 
 def test_training_rate_leaves_out_compiling_and_evaluation():
-    from skaterl.train.run import _Pace, _progress_line
+    from skaterl.train.progress import _Pace, _progress_line
     pace = _Pace(steps_per_iteration=1000)
     pace.iteration_took(30.0)                      # compiling
     assert pace.rate() is None and pace.eta(9, 1) is None
