@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from skaterl.deploy import policy
-from skaterl.eval import evaluate, metrics
+from skaterl.eval import evaluate
+from skaterl.tasks import metrics
 
 
 def trace(row, width: int) -> str:

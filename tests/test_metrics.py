@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from skaterl.eval import metrics
+from skaterl.tasks import metrics
 
 DT = 0.02
 

@@ -159,7 +159,8 @@ def _eval(args) -> int:
 
     from skaterl import tasks
     from skaterl.deploy import policy
-    from skaterl.eval import evaluate, metrics, plots
+    from skaterl.eval import evaluate, plots
+    from skaterl.tasks import metrics
     pol = policy.load(args.policy, task=args.task)
     _check_policy_args(pol, args.speeds, args.seconds)
     out = Path(args.out) if args.out else (
@@ -209,7 +210,7 @@ def _deploy_sim(args) -> int:
 
     from skaterl import tasks
     from skaterl.deploy import sim2sim
-    from skaterl.eval import metrics
+    from skaterl.tasks import metrics
     _check_policy_args(sim2sim.load_any(args.policy), args.speeds, args.seconds)
     result = sim2sim.deploy_sim(args.policy, tuple(args.speeds), args.seconds, args.sim_dt,
                                args.episodes, args.seed)

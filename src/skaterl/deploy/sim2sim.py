@@ -178,7 +178,7 @@ def deploy_sim(source, speeds=EVAL_SPEEDS, seconds=20.0, sim_dt=0.001,
     """The eval metrics of `source` (a policy.onnx or policy folder) in plain MuJoCo:
     `episodes` per speed; one episode starts from the home pose, more start from seeded joint
     noise and a random clock phase."""
-    from skaterl.eval import metrics
+    from skaterl.tasks import metrics
     policy = load_any(source)
     meta = policy.meta
     steps = int(round(seconds / meta["ctrl_dt"]))

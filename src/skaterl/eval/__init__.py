@@ -1,2 +1,3 @@
-"""After training: a policy over a grid of commanded speeds in one batch (`evaluate`), the
-episode metrics every task's table is built from (`metrics`, numpy only) and the plots."""
+"""After training: a policy over a grid of commanded speeds in one batch (`evaluate`) and the
+plots. The episode metrics every task's table is built from are `tasks.metrics` (numpy only),
+which deploy-sim shares."""

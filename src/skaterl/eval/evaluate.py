@@ -19,7 +19,7 @@ import numpy as np
 
 from skaterl import EVAL_CONDITIONS, EVAL_SPEEDS, sim, tasks
 from skaterl.deploy.policy import Policy
-from skaterl.eval import metrics
+from skaterl.tasks import metrics
 from skaterl.models import scene
 from skaterl.specs import skateboard as board
 from skaterl.tasks import config as task_config

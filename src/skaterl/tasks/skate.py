@@ -254,7 +254,7 @@ class Skate(Task):
     def episode_metrics(self, records, alive, terminated, dt):
         """The common row plus the ride: deck speed against the command (after the first
         cycle), clock agreement, pushes and air time of the left foot, heading drift, slip."""
-        from skaterl.eval import metrics as M
+        from skaterl.tasks import metrics as M
         period = self.schedule.period
         after_push = M.after_first_cycle(alive, dt, period)
         lengths = alive.sum(axis=1).astype(int)

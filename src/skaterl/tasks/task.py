@@ -327,5 +327,5 @@ class Task:
     # -- per episode (numpy) -----------------------------------------------------------------
     def episode_metrics(self, records: dict, alive, terminated, dt: float) -> dict:
         """One row of the eval table from per-step records (worlds, steps)."""
-        from skaterl.eval import metrics
+        from skaterl.tasks import metrics
         return metrics.common(records, alive, terminated, dt)

@@ -38,7 +38,7 @@ class Walk(Task):
                                         "left": (step, step + g.single_support)})
 
     def episode_metrics(self, records, alive, terminated, dt):
-        from skaterl.eval import metrics
+        from skaterl.tasks import metrics
         out = metrics.common(records, alive, terminated, dt)
         after_push = metrics.after_first_cycle(alive, dt, self.schedule.period)
         speed, command = records["speed"], records["command_speed"]

@@ -1,5 +1,5 @@
 """Building blocks of episode metrics from per-step records, the same for batched evaluation
-and deploy-sim; each task's `episode_metrics` composes its row from them.
+(`eval`) and deploy-sim (`deploy`); each task's `episode_metrics` composes its row from them.
 
 `records` maps a per-step metric name (a task's `step_metrics`: command_speed,
 left_foot_contact, …) to an array (worlds, steps); `alive` (worlds, steps) is 1 up to and
