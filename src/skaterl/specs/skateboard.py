@@ -37,12 +37,13 @@ class SkateboardSpec:
     wheel_width: float = 0.032           # m
     wheel_mass: float = 0.12             # kg
     wheel_friction: float = 0.9          # sliding μ, urethane on concrete
-    # Wheel–floor contact: MuJoCo's default (solref 0.02 s, solimp 0.9–0.95) let the wheels
-    # sink ~1 cm under the rider (a urethane wheel gives ~1 mm) and softened the deck's roll.
-    # 0.01 s (twice the 5 ms physics step, MuJoCo's stable minimum) with solimp 0.95–0.99
-    # sinks 2–4 mm.
-    wheel_contact_solref: tuple[float, float] = (0.01, 1.0)
-    wheel_contact_solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
+    # Wheel–floor contact, MuJoCo's default: the wheels sink ~1 cm under the rider (a urethane
+    # wheel gives ~1 mm). solref 0.01 s (twice the 5 ms step) with solimp 0.95–0.99 sinks
+    # 3–4 mm and stiffens the deck's roll from ~86 to ~102 N·m/rad (`bench/board_roll.py`), but
+    # the shipped policy, trained on the default, then survives 0–56 % of 20 s episodes instead
+    # of 75–92 %: the change waits for the next shipped policy (docs/reward_audit.md).
+    wheel_contact_solref: tuple[float, float] = (0.02, 1.0)
+    wheel_contact_solimp: tuple[float, float, float] = (0.9, 0.95, 0.001)
     # Rolling resistance c_rr (force / normal load). 0.008: urethane on smooth concrete, inside
     # the 0.005–0.02 of urethane wheels (estimate; Engineering ToolBox's rolling-resistance
     # table gives 0.002–0.015 for hard wheels and tyres on smooth paving).
