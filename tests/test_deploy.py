@@ -73,13 +73,26 @@ def test_onnx_export_matches_the_jax_policy_on_random_and_real_observations(smok
     assert sidecar["observation_size"] == 54 and sidecar["ctrl_dt"] == 0.02
     assert [n for n, _ in sidecar["observation_layout"]][-3:] == ["deck_pos", "deck_linvel",
                                                                    "deck_angvel"]
-    assert len(sidecar["default_pose"]) == 12 and sidecar["action_scale"] == 0.3
+    assert len(sidecar["default_pose"]) == 12
+    assert sidecar["action_scale"] == tasks.default_config("skate").action_scale
+    assert sidecar["reference"] == "push" and "reference" in sidecar["action_to_target"]
 
 
 def test_saved_policy_folder_loads_back_identically(smoke_policy, exported):
     again = policy.load(exported.parent)
     obs = _real_observations(4)
     np.testing.assert_array_equal(again.act(obs), smoke_policy.act(obs))
+    # The saved reference table gives the targets the deploy runner sends to the servos.
+    action = np.linspace(-1.0, 1.0, 12)
+    np.testing.assert_allclose(again.targets(action, 0.6, 0.5),
+                               smoke_policy.targets(action, 0.6, 0.5))
+    runner = sim2sim.Runner(again, sim_dt=0.004, command=(0.5, 0.0, 0.0), phase=0.6)
+    action = np.clip(np.asarray(again.act(runner.observation()), np.float64), -1.0, 1.0)
+    runner.step()
+    np.testing.assert_allclose(runner.data.ctrl[runner._ctrl],
+                               again.targets(action, 0.6, 0.5, step=0), atol=1e-6)
+    assert np.abs(again.targets(action, 0.6, 0.5)
+                  - again.targets(action, 0.6, 0.0)).max() > 0.01   # the stroke follows speed
 
 
 # Per unit group: the JAX task computes in float32, the runner in float64 from the same state

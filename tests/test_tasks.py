@@ -18,7 +18,9 @@ def _quiet(name, **changes):
 
 @pytest.fixture(scope="module")
 def skate():
-    env = tasks.make("skate", _quiet("skate"))
+    """The skate scene and rules under actions around the home pose (the reference motion,
+    which a zero action follows, is tested on its own)."""
+    env = tasks.make("skate", _quiet("skate", reference="none"))
     return env, jax.jit(env.reset), jax.jit(env.step)
 
 
@@ -264,3 +266,59 @@ def test_the_curriculum_shortens_the_swing_and_stiffens_the_trucks_only_while_tr
     with pytest.raises(ValueError, match="curriculum.swing_start"):
         config.curriculum.swing_start = 0.0
         tasks.make("skate", config)
+
+
+def test_the_push_reference_plants_the_left_sole_then_swings_it_forward_and_up():
+    """The table is the stance IK of the push: forward kinematics of home + offset puts the
+    left sole where `push_foot` says, the right sole stays put, numpy and JAX agree."""
+    from skaterl.models import scene as scenes
+    from skaterl.specs import kinematics, reemc
+    from skaterl.tasks import reference
+
+    env = tasks.make("skate", _quiet("skate"))
+    ref, g = env.task.reference, env.config.gait
+    period = g.double_support + g.single_support
+    home = np.asarray(env.default_pose)
+
+    def soles(phase, speed):
+        q = home + np.asarray(ref.offset(np.asarray(phase), np.asarray(speed), np))
+        return [kinematics.sole_pose_in_base(side, q[i:i + 6])[:3, 3]
+                for side, i in (("left", 0), ("right", 6))]
+
+    assert reemc.LEG_JOINT_NAMES[0].startswith("leg_left")
+    left_home, right_home = soles(0.0, 0.0)
+    for t, speed in ((0.0, 0.4), (0.3, 0.4), (g.double_support + 0.5, 0.4), (1.2, 0.85)):
+        want = reference.push_foot(t, speed, g.double_support, g.single_support)
+        left, right = soles(t / period, speed)
+        np.testing.assert_allclose(left - left_home, [want.x, 0.0, want.height], atol=2e-3)
+        np.testing.assert_allclose(right, right_home, atol=1e-6)
+    assert reference.push_foot(g.double_support + 0.5, 0.4, g.double_support,
+                               g.single_support).height == reference.SWING_HEIGHT
+    phases, speeds = jnp.linspace(0.0, 0.99, 7), jnp.linspace(0.1, 1.1, 7)
+    for phase, speed in zip(phases, speeds):
+        np.testing.assert_allclose(ref.offset(phase, speed, jnp),
+                                   ref.offset(np.asarray(phase), np.asarray(speed), np),
+                                   atol=1e-6)
+    assert scenes.balanced_stance("skate").left_sole_height == 0.0
+
+
+def test_a_zero_action_follows_the_push_on_the_clock():
+    """With the reference on, a zero action plants the left foot through the double support
+    and lifts it in the swing; `reference = "none"` keeps it down; a bad name is refused."""
+    config = _quiet("skate")
+    config.reset.random_phase = False
+    env = tasks.make("skate", config)
+    reset, step = jax.jit(env.reset), jax.jit(env.step)
+    state = reset(jax.random.PRNGKey(0), jnp.array([0.4, 0.0, 0.0]))
+    heights, contact = [], []
+    for _ in range(int(round(1.2 / env.dt))):      # the swing starts at 0.75 s
+        state = step(state, jnp.zeros(12))
+        heights.append(float(env._read(state.pipeline_state.measurements).sole_pos[0, 2]))
+        contact.append(float(state.metrics["left_foot_contact"]))
+    plant = int(0.6 / env.dt)
+    assert min(contact[:plant]) == 1.0 and max(heights[:plant]) < 0.02
+    assert max(heights[plant:]) > 0.03 and min(contact[plant:]) == 0.0
+    with pytest.raises(ValueError, match="reference"):
+        tasks.make("skate", _quiet("skate", reference="glide"))
+    with pytest.raises(ValueError, match="reference"):
+        tasks.make("walk", _quiet("walk", reference="push"))

@@ -279,11 +279,13 @@ def test_the_skate_discount_horizon_outlasts_the_swing(preset):
     assert horizon_s > config.env.gait.single_support + config.env.gait.double_support
 
 
-def test_a_run_saved_before_the_curriculum_resumes_without_one():
+def test_a_run_saved_before_the_curriculum_and_reference_resumes_without_them():
     from skaterl.train import config as train_config
     saved = json.loads(json.dumps(train.make_config("skate", "cpu").to_dict()))
-    assert saved["env"]["curriculum"]["swing_start"] < 1.0       # today's runs have one
-    del saved["env"]["curriculum"]
+    assert saved["env"]["curriculum"]["truck_stiffness_start"] > 1.0   # today's runs have one
+    assert saved["env"]["reference"] == "push"
+    del saved["env"]["curriculum"], saved["env"]["reference"]
     old = train_config.from_dict(saved)
     assert old.env.curriculum.swing_start == 1.0
     assert old.env.curriculum.truck_stiffness_start == 1.0
+    assert old.env.reference == "none"          # nor the reference motion

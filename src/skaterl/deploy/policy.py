@@ -2,9 +2,10 @@
 
     action = tanh(first `action_size` outputs of MLP((obs − mean) / std)),  swish hidden layers
 
-which is Brax's PPO actor (tanh-normal, mode). Saved as `policy.npz` (weights, mean, std) with
-`policy.json` (what a robot loop needs: observation layout and scales, joint order, default
-pose and limits, action scale, control and physics steps, gait period). Runs in numpy (no JAX)
+which is Brax's PPO actor (tanh-normal, mode). Saved as `policy.npz` (weights, mean, std and,
+for a task acting around a reference motion, its table) with `policy.json` (what a robot loop
+needs: observation layout and scales, joint order, default pose and limits, action scale, the
+reference's name, control and physics steps, gait period). Runs in numpy (no JAX)
 or JAX; `skaterl.deploy.export` turns it into ONNX.
 """
 
@@ -21,8 +22,15 @@ FORMAT = "skaterl-policy"
 VERSION = 1
 SHIPPED = Path(__file__).parents[1] / "assets" / "policies"
 ONNX_IO = {"onnx_input": "obs", "onnx_output": "action",
-           "action_to_target": "clip(default_pose + action_scale * action, joint_low, "
-                               "joint_high), joints in joint_names order"}
+           "action_to_target": "clip(default_pose + reference + action_scale * action, "
+                               "joint_low, joint_high), joints in joint_names order; reference "
+                               "= 0 if reference is 'none', else policy.npz's "
+                               "reference_offsets[speed row, phase sample] (rows at "
+                               "reference_speeds m/s of the commanded forward speed; samples "
+                               "evenly over the gait cycle at the phase the control step ends "
+                               "at, phase + ctrl_dt / gait_period), linear in both, × "
+                               "min(1, t / reference_ramp_s) over the first reference_ramp_s "
+                               "of an episode (t: time at the end of the control step)"}
 
 
 class PolicyError(ValueError):
@@ -41,6 +49,7 @@ class Policy:
     obs_mean: np.ndarray
     obs_std: np.ndarray
     meta: dict
+    reference: object = None    # `tasks.reference.Reference` the action is added to, or None
 
     @property
     def action_size(self) -> int:
@@ -60,11 +69,19 @@ class Policy:
                 x = _swish(x, xp)
         return xp.tanh(x[..., :self.action_size])
 
-    def targets(self, action) -> np.ndarray:
-        """Joint position targets (rad, `meta["joint_names"]` order) for an action."""
+    def targets(self, action, phase: float = 0.0, speed: float = 0.0,
+                step: int | None = None) -> np.ndarray:
+        """Joint position targets (rad, `meta["joint_names"]` order) for an action taken at
+        gait phase `phase` under a forward speed command `speed` (m/s), as the episode's
+        `step`-th control step from 0 (None: long after the start)."""
         m = self.meta
-        return np.clip(np.asarray(m["default_pose"]) + m["action_scale"] * np.asarray(action),
-                       m["joint_low"], m["joint_high"])
+        offset = 0.0
+        if self.reference is not None:
+            ahead = (phase + m["ctrl_dt"] / m["gait_period"]) % 1.0
+            elapsed = None if step is None else (step + 1) * m["ctrl_dt"]
+            offset = self.reference.offset(np.asarray(ahead), np.asarray(speed), np, elapsed)
+        return np.clip(np.asarray(m["default_pose"]) + offset
+                       + m["action_scale"] * np.asarray(action), m["joint_low"], m["joint_high"])
 
     def save(self, directory: Path) -> Path:
         directory = Path(directory)
@@ -72,6 +89,9 @@ class Policy:
         arrays = {"obs_mean": self.obs_mean, "obs_std": self.obs_std}
         for i, (w, b) in enumerate(zip(self.kernels, self.biases)):
             arrays[f"kernel_{i}"], arrays[f"bias_{i}"] = w, b
+        if self.reference is not None:
+            arrays["reference_speeds"] = self.reference.speeds
+            arrays["reference_offsets"] = self.reference.offsets
         np.savez(directory / "policy.npz", **arrays)
         (directory / "policy.json").write_text(json.dumps(
             {"format": FORMAT, "version": VERSION, **self.meta, **ONNX_IO}, indent=1))
@@ -84,6 +104,7 @@ def task_meta(env, config) -> dict:
         "task": env.name, "observation_layout": [list(x) for x in env.observation_layout()],
         "observation_size": env.observation_size, "action_size": env.action_size,
         "action_scale": float(config.action_scale),
+        "reference": env.task.reference_name, "reference_ramp_s": _reference_ramp_s(),
         "joint_names": list(_leg_joint_names()), "default_pose": env.default_pose.tolist(),
         "joint_low": env.joint_low.tolist(), "joint_high": env.joint_high.tolist(),
         "ctrl_dt": float(config.ctrl_dt), "sim_dt": float(config.sim_dt),
@@ -94,6 +115,11 @@ def task_meta(env, config) -> dict:
         "command": {k: list(v) if isinstance(v, tuple) else v for k, v in config.command.items()},
         "env_config": json.loads(config.to_json()),
     }
+
+
+def _reference_ramp_s() -> float:
+    from skaterl.tasks.reference import RAMP_S
+    return RAMP_S
 
 
 def _leg_joint_names():
@@ -118,6 +144,7 @@ def from_run(run_dir: Path) -> Policy:
         raise PolicyError(str(e)) from None
     env = tasks.make(config.task, config.env, backend="cpu")
     return Policy(kernels=kernels, biases=biases, obs_mean=obs_mean, obs_std=obs_std,
+                  reference=getattr(env.task, "reference", None),
                   meta={**task_meta(env, config.env), "source": str(found),
                         "env_steps": int(meta["iteration"]) * _steps_per_iteration(config),
                         "provenance": _provenance(run_dir, int(meta["iteration"]), config)})
@@ -159,9 +186,14 @@ def load_file(path: Path) -> Policy:
     try:
         with np.load(directory / "policy.npz", allow_pickle=False) as data:
             n = sum(1 for k in data.files if k.startswith("kernel_"))
+            reference = None
+            if meta.get("reference", "none") != "none":
+                from skaterl.tasks.reference import Reference
+                reference = Reference(data["reference_speeds"], data["reference_offsets"])
             policy = Policy(kernels=[data[f"kernel_{i}"] for i in range(n)],
                             biases=[data[f"bias_{i}"] for i in range(n)],
-                            obs_mean=data["obs_mean"], obs_std=data["obs_std"], meta=meta)
+                            obs_mean=data["obs_mean"], obs_std=data["obs_std"], meta=meta,
+                            reference=reference)
     except FileNotFoundError:
         raise PolicyError(f"{directory} holds no policy.npz") from None
     except (zipfile.BadZipFile, OSError, ValueError, KeyError) as e:

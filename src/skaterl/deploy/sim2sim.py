@@ -115,7 +115,8 @@ class Runner:
         mujoco.mj_forward(self.model, self.data)
         self.info = {**self.task.episode_state(np), **(self.episode or {}),
                      "command": np.array(self.command, float), "phase": np.float64(phase),
-                     "last_action": np.zeros(self.meta["action_size"])}
+                     "last_action": np.zeros(self.meta["action_size"]),
+                     "task_steps": 0}
         self.obs = self._observe(self.readings())
 
     def _observe(self, readings) -> np.ndarray:
@@ -128,7 +129,8 @@ class Runner:
     # -- one control step ---------------------------------------------------------------
     def step(self) -> dict:
         action = np.clip(np.asarray(self.policy.act(self.obs), np.float64), -1.0, 1.0)
-        targets = np.clip(self.default_pose + self.meta["action_scale"] * action,
+        targets = np.clip(self.default_pose + self.task.action_offset(self.info, np)
+                          + self.meta["action_scale"] * action,
                           self.meta["joint_low"], self.meta["joint_high"])
         self.data.ctrl[self._ctrl] = targets
         for _ in range(self.n_substeps):
@@ -145,7 +147,7 @@ class Runner:
         swing = gait.indicators(task.schedule, info["phase"], np)
         in_contact = r.foot_force > self.config.contact_force
         ended, updates = task.task_termination(r, info, np)
-        info.update(updates, last_action=action)
+        info.update(updates, last_action=action, task_steps=info["task_steps"] + 1)
         fell = bool(task.fell(r, np) | ended) or not np.all(np.isfinite(self.data.qpos))
         record = {k: float(v) for k, v in task.step_metrics(r, info, in_contact, swing,
                                                             np).items()}

@@ -1,11 +1,12 @@
 """The Brax `Env` that runs any task declaration (`tasks.task.Task`) over any physics backend.
 
-One control step: action (12, in [−1, 1]) → servo targets q* = q_default + scale·a clipped to
-the joint limits → `n_substeps` of physics (with this world's randomised model) → readings from
-MJCF sensors → gait clock, the task's reward-term table, termination → observation. The task
-keeps its own time limit (`episode_length`, reported in `info["truncation"]`) and re-draws its
-command, clock and randomisation whenever an episode ends, so Brax's auto-reset (which restores
-only the physics and the observation) starts every episode fresh. A world whose physics
+One control step: action (12, in [−1, 1]) → servo targets q* = q_default + reference + scale·a
+clipped to the joint limits (the reference: the task's motion, `Task.action_offset`, or 0) →
+`n_substeps` of physics (with this world's randomised model) → readings from MJCF sensors →
+gait clock, the task's reward-term table, termination → observation. The task keeps its own
+time limit (`episode_length`, reported in `info["truncation"]`) and re-draws its command, clock
+and randomisation whenever an episode ends, so Brax's auto-reset (which restores only the
+physics and the observation) starts every episode fresh. A world whose physics
 diverges ends its episode with reward 0 and a finite observation.
 """
 
@@ -241,8 +242,8 @@ class LeggedTask(Env):
             info.update(curriculum=progress, swing_scale=self._swing_scale(progress))
         rng, k_obs, k_shove, k_dir, k_next, k_cmd = jax.random.split(info["rng"], 6)
         action = jnp.clip(action, -1.0, 1.0)
-        target = jnp.clip(self.default_pose + self.config.action_scale * action,
-                          self.joint_low, self.joint_high)
+        target = jnp.clip(self.default_pose + self.task.action_offset(info, jnp)
+                          + self.config.action_scale * action, self.joint_low, self.joint_high)
         ctrl = jnp.asarray(self._home_ctrl).at[self._ctrl_idx].set(target)
         physics = state.pipeline_state
         if self.config.shoves.enabled:

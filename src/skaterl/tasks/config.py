@@ -24,6 +24,7 @@ def base_config() -> ml_collections.ConfigDict:
         "sim_dt": scene.SIM_DT,      # s, 4 physics steps per control step (models/scene.py)
         "episode_length": 1000,      # control steps = 20 s (Barkour)
         "action_scale": 0.3,         # rad per unit action around the default pose (Barkour)
+        "reference": "none",         # a motion the action is added to (`tasks.reference`)
         "gait": {"double_support": 0.35, "single_support": 0.75,   # s (walking paper)
                  "relax": 0.1},      # fraction of a segment used by each clock edge (Singh)
         # Training only (evaluation always runs the task itself): progress p goes linearly from
@@ -162,6 +163,8 @@ def disable_randomness(config) -> ml_collections.ConfigDict:
 def with_defaults(saved: dict, defaults: ml_collections.ConfigDict) -> ml_collections.ConfigDict:
     """A saved task config (a policy's `env_config`) completed with the keys it predates."""
     merged = defaults.to_dict()
+    # A policy saved before the reference motion existed acts around the default pose.
+    merged["reference"] = "none"
 
     def update(into, values):
         for key, value in values.items():

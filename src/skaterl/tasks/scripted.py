@@ -19,8 +19,6 @@ foot the rest. The servo targets (the action) are the joint angles themselves. T
 
 from __future__ import annotations
 
-import dataclasses
-
 import jax
 import jax.numpy as jnp
 import mujoco
@@ -28,36 +26,21 @@ import numpy as np
 
 from skaterl.models import scene as scenes
 from skaterl.sim.base import Measurements
-from skaterl.specs import kinematics, reemc
+from skaterl.specs import reemc
 from skaterl.specs import skateboard as board
+from skaterl.tasks.reference import LeftFoot, leg_angles, push_foot
 
 MOTIONS = ("push", "tap", "scuff", "lift", "stand")
 LEFT_LOAD_SHARE = 0.25      # of the weight on a planted push foot (the rider stays on the deck)
 SCUFF_LOAD_SHARE = 0.08
-MAX_STROKE = 0.2            # m either side of the home position the left sole may sweep
-SWING_HEIGHT = 0.08         # m
 TAP_DOWN, TAP_UP, TAP_HEIGHT = 0.04, 0.06, 0.02   # s, s, m
-
-
-@dataclasses.dataclass(frozen=True)
-class LeftFoot:
-    x: float            # m, along the pelvis heading, relative to the home stance
-    height: float       # m above the ground
-    load: float         # share of the weight
 
 
 def left_foot(motion: str, t: float, speed: float, double_support: float,
               single_support: float) -> LeftFoot:
     """Where the left sole is at time t (s) of a motion, with the board at `speed` (m/s)."""
-    period = double_support + single_support
-    phase = t % period
-    if motion == "push":
-        stroke = min(speed * double_support / 2, MAX_STROKE)
-        if phase < double_support:
-            u = phase / double_support
-            return LeftFoot(stroke * (1 - 2 * u), 0.0, LEFT_LOAD_SHARE)
-        u = (phase - double_support) / single_support
-        return LeftFoot(-stroke * np.cos(np.pi * u), SWING_HEIGHT * np.sin(np.pi * u), 0.0)
+    if motion == "push":   # the reference motion itself (`tasks.reference`)
+        return push_foot(t, speed, double_support, single_support, LEFT_LOAD_SHARE)
     if motion == "tap":
         cycle = TAP_DOWN + TAP_UP
         stroke = speed * TAP_DOWN / 2
@@ -96,15 +79,10 @@ class Replay:
         g = self.task.config.gait
         foot = left_foot(motion, t, speed, g.double_support, g.single_support)
         x = speed * t
-        s = self.stance
-        stance = dataclasses.replace(
-            s, left_sole_xy=(s.left_sole_xy[0] + foot.x, s.left_sole_xy[1]),
-            left_sole_height=foot.height)
-        legs = kinematics.stance_leg_angles(stance)
         q = self.home.copy()
         q[0] += x
         q[self.deck_adr] += x
-        q[self.leg_adr] = [legs[n] for n in reemc.LEG_JOINT_NAMES]
+        q[self.leg_adr] = leg_angles(self.stance, foot)
         q[self.wheel_adr] = x / board.DEFAULT.wheel_radius
         return q, foot
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from skaterl.specs import skateboard as board
 from skaterl.tasks import config as task_config
-from skaterl.tasks import frames, gait
+from skaterl.tasks import frames, gait, reference
 from skaterl.tasks.frames import (heading_yaw_rate_command, roll_pitch_yaw, sole_flat_on_deck,
                                   sole_on_deck, to_heading)
 from skaterl.tasks.task import ObsPart, RewardTerm, Task, walking_reward_terms
@@ -90,6 +90,7 @@ class Skate(Task):
                      "pushes_per_cycle", "air_time_per_swing_s", "longest_air_per_swing_s",
                      "heading_drift_deg_per_10m", "slip_distance_m", "distance_m",
                      "mech_power_W")
+    references = ("none", "push")
     speed_metric = ("deck_speed", "deck speed (m/s)")
     contact_rows = (("left foot on ground", "left_foot_contact"),
                     ("right foot on deck", "right_foot_on_deck"))
@@ -105,16 +106,22 @@ class Skate(Task):
         config.command.lin_vel_y = (0.0, 0.0)
         config.command.yaw_rate = (0.0, 0.0)
         config.command.zero_probability = 0.0  # (choice) U(0, 1) already holds slow commands
-        # (choice) A training curriculum over 2M–16M env steps. On one foot the rider is an
+        # (choice) A training curriculum over 1M–12M env steps. On one foot the rider is an
         # inverted pendulum on the board's roll spring: ~90 N·m/rad at the deck against
         # m·g·h ≈ 560 N·m/rad, unstable within ~0.3 s without active balance
         # (docs/reward_audit.md, "One foot on the board"). So training starts with trucks 20×
-        # stiffer, where a still rider can stand on one foot, and a 0.2 s swing (the short
-        # lifts a rider learning to stand makes anyway), and ends on the real board and swing.
-        # With neither, the rider learnt to stand on both feet and tap (v4) or lifted the
-        # foot, leaned and fell (v3).
-        config.curriculum = {"env_steps": (2_000_000, 16_000_000), "swing_start": 0.2,
+        # stiffer, where a still rider can stand on one foot, and ends on the real board. With
+        # the push as the reference motion (below) the swing is the full one from the start
+        # (the swing curriculum, `swing_start` < 1, shortened it for riders without one).
+        config.curriculum = {"env_steps": (1_000_000, 12_000_000), "swing_start": 1.0,
                              "truck_stiffness_start": 20.0}
+        # (choice) The policy acts around the paper's push (`tasks.reference`: the left sole
+        # planted and sweeping back for 0.75 s, then swung forward 8 cm up for 1.0 s, as joint
+        # angles from the stance IK on the gait clock), with a smaller residual (0.2 rad).
+        # From the default pose, 11M–16M steps of PPO learnt to stand and chatter (v4, v7):
+        # the push was never found by exploration (docs/reward_audit.md, "Reference motion").
+        config.reference = "push"
+        config.action_scale = 0.2
         config.reset.joint_noise = 0.01        # rad (choice: half of walk's, the right sole
                                                # starts flat on a 12 mm deck)
         config.reward.deck_tracking_sigma = 0.05   # (m/s)², (rad/s)² (choice): 0.1 m/s of error
@@ -145,6 +152,15 @@ class Skate(Task):
             "flat_tolerance": 0.1,   # rad between sole and deck normals still counted as flat
         }
         return config
+
+    def __init__(self, config, default_pose, joint_low, joint_high, robot_weight: float):
+        super().__init__(config, default_pose, joint_low, joint_high, robot_weight)
+        self.reference = None
+        if self.reference_name == "push":
+            from skaterl.models import scene as scenes
+            g = config.gait
+            self.reference = reference.Reference.push(scenes.balanced_stance(self.scene),
+                                                      g.double_support, g.single_support)
 
     @classmethod
     def gait_schedule(cls, config) -> gait.GaitSchedule:
@@ -204,6 +220,15 @@ class Skate(Task):
         return [noised("deck_pos", to_heading(d["deck_pos"] - r.base_pos, r.yaw, xp)),
                 noised("deck_linvel", to_heading(d["deck_linvel"], r.yaw, xp)),
                 noised("deck_angvel", to_heading(d["deck_angvel"], r.yaw, xp))]
+
+    def action_offset(self, info, xp):
+        """The push (`tasks.reference`) at the phase this control step ends at and the
+        commanded speed, faded in from the episode's start."""
+        if self.reference is None:
+            return 0.0
+        phase = gait.advance(info["phase"], self.dt, self.schedule.period, xp)
+        elapsed = (info["task_steps"] + 1) * self.dt
+        return self.reference.offset(phase, info["command"][0], xp, elapsed)
 
     def steer(self, r, info, xp):
         """ψ̇_cmd = clip(gain · wrap(ψ_target − ψ_deck), ±max): the board holds its heading."""

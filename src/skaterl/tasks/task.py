@@ -171,6 +171,8 @@ class Task:
     discounting: float = 0.97
     # Metrics: the training log's key metrics, the eval table's columns, the forward speed
     # the speed plot draws, and the gait diagram's contact rows (label, per-step metric).
+    # The reference motions `config.reference` may name (`tasks.reference`); "none" for all.
+    references: tuple[str, ...] = ("none",)
     key_metrics: tuple[str, ...] = ()
     table_columns: tuple[str, ...] = ()
     speed_metric: tuple[str, str] = ("speed", "CoM speed (m/s)")
@@ -184,6 +186,11 @@ class Task:
         self.default_pose = default_pose
         self.joint_low, self.joint_high = joint_low, joint_high
         self.robot_weight = robot_weight
+        self.reference_name = config.get("reference", "none")
+        if self.reference_name not in self.references:
+            from skaterl.tasks.config import fail
+            fail("reference", self.reference_name,
+                 f"task {self.name!r} knows the reference motions {', '.join(self.references)}")
 
     # -- declaration ------------------------------------------------------------------------
     @classmethod
@@ -288,6 +295,12 @@ class Task:
     def observe_task(self, r: Readings, noised, xp) -> list:
         """The task's own observation parts, after the shared ones."""
         return []
+
+    def action_offset(self, info: dict, xp):
+        """Rad added to the default pose under the action, from the step's input state (its
+        clock, command and `task_steps`, the control steps taken so far in the episode): the
+        task's reference motion (`tasks.reference`); 0: none."""
+        return 0.0
 
     def steer(self, r: Readings, info: dict, xp):
         """The command this step is scored and observed with (a task may steer it)."""

@@ -167,4 +167,6 @@ def from_dict(saved: dict) -> ml_collections.ConfigDict:
         # A run saved before the training curriculum existed trained without one: it resumes so.
         config.env.curriculum = {"env_steps": (0, 0), "swing_start": 1.0,
                                  "truck_stiffness_start": 1.0}
+    if "reference" not in saved.get("env", {}):
+        config.env.reference = "none"    # and before the reference motion, without one
     return config

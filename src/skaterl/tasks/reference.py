@@ -1,0 +1,105 @@
+"""The push as joint angles on the gait clock: a reference motion a policy acts around.
+
+The left sole's path over one cycle (`left_foot`), in the pelvis frame: planted for the double
+support while it sweeps back at the board's speed, then a swing forward 8 cm up; the right sole
+stays on the deck. The flat-foot stance IK (`specs.kinematics`) turns it into the 12 leg angles,
+tabulated once over phase and commanded speed (`Reference.push`). A task with
+`config.reference = "push"` sets its servo targets to
+
+    q* = clip(q_default + reference(φ', ẋ_cmd) + action_scale · a, joint limits)
+
+with φ' the phase the control step ends at, faded in over the first `RAMP_S` of an episode
+(an episode starts in the home pose at any phase): the policy learns the balance and the push force
+around a motion that already follows the clock, rather than discovering the motion (the
+residual-on-a-trajectory-generator form of Iscen et al. 2018, "Policies Modulating Trajectory
+Generators"). `tasks.scripted` replays the same path kinematically to score the reward.
+The table is plain numpy; `offset` runs with numpy or jax.numpy (`xp`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from skaterl.specs import kinematics, reemc
+
+NAMES = ("none", "push")
+MAX_STROKE = 0.2            # m either side of the home position the left sole may sweep
+SWING_HEIGHT = 0.08         # m
+SPEEDS = tuple(np.round(np.linspace(0.0, 1.2, 13), 3))   # m/s of the table's rows
+PHASES = 175                # samples per cycle (10 ms of a 1.75 s cycle)
+RAMP_S = 0.5                # s over which an episode fades the reference in (choice: from the
+                            # home pose a random phase can ask for the sole 15 cm away at once)
+
+
+@dataclasses.dataclass(frozen=True)
+class LeftFoot:
+    x: float            # m, along the pelvis heading, relative to the home stance
+    height: float       # m above the ground
+    load: float         # share of the weight (scripted replays: what the sole sensor reads)
+
+
+def push_foot(t: float, speed: float, double_support: float, single_support: float,
+              load: float = 0.25) -> LeftFoot:
+    """Where the left sole is at time t (s) of the push, with the board at `speed` (m/s)."""
+    period = double_support + single_support
+    phase = t % period
+    stroke = min(speed * double_support / 2, MAX_STROKE)
+    if phase < double_support:
+        u = phase / double_support
+        return LeftFoot(stroke * (1 - 2 * u), 0.0, load)
+    u = (phase - double_support) / single_support
+    return LeftFoot(-stroke * np.cos(np.pi * u), SWING_HEIGHT * np.sin(np.pi * u), 0.0)
+
+
+def leg_angles(stance: kinematics.Stance, foot: LeftFoot) -> np.ndarray:
+    """The 12 leg angles (PAL order) with the left sole at `foot`, the right one at `stance`."""
+    moved = dataclasses.replace(
+        stance, left_sole_xy=(stance.left_sole_xy[0] + foot.x, stance.left_sole_xy[1]),
+        left_sole_height=foot.height)
+    angles = kinematics.stance_leg_angles(moved)
+    return np.array([angles[n] for n in reemc.LEG_JOINT_NAMES])
+
+
+@dataclasses.dataclass(frozen=True)
+class Reference:
+    """Joint-angle offsets from the home stance, `offsets[speed row, phase sample, joint]`."""
+
+    speeds: np.ndarray      # (S,) m/s, evenly spaced
+    offsets: np.ndarray     # (S, P, 12) rad
+
+    @classmethod
+    def push(cls, stance: kinematics.Stance, double_support: float,
+             single_support: float) -> Reference:
+        period = double_support + single_support
+        home = leg_angles(stance, LeftFoot(0.0, 0.0, 0.0))
+        offsets = np.array([[leg_angles(stance, push_foot(k / PHASES * period, speed,
+                                                          double_support, single_support)) - home
+                             for k in range(PHASES)] for speed in SPEEDS])
+        return cls(np.asarray(SPEEDS, np.float32), offsets.astype(np.float32))
+
+    def offset(self, phase, speed, xp=np, elapsed=None):
+        """(12,) rad at gait phase φ ∈ [0, 1) and commanded speed (m/s, clipped to the table),
+        linear in both; × min(1, elapsed / RAMP_S) when `elapsed` (s into the episode, at the
+        end of this control step) is given."""
+        table = xp.asarray(self.offsets)
+        n_speeds, n_phases = self.offsets.shape[:2]
+        x = xp.mod(phase, 1.0) * n_phases
+        i0 = xp.floor(x)
+        w = x - i0
+        i0 = i0.astype(xp.int32) % n_phases
+        i1 = (i0 + 1) % n_phases
+        step = float(self.speeds[1] - self.speeds[0])
+        s = xp.clip((speed - float(self.speeds[0])) / step, 0.0, n_speeds - 1.0)
+        j0 = xp.minimum(xp.floor(s), n_speeds - 2.0)
+        v = s - j0
+        j0 = j0.astype(xp.int32)
+
+        def row(j):
+            return table[j, i0] * (1.0 - w) + table[j, i1] * w
+
+        out = row(j0) * (1.0 - v) + row(j0 + 1) * v
+        if elapsed is None:
+            return out
+        return out * xp.clip(elapsed / RAMP_S, 0.0, 1.0)
