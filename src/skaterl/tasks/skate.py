@@ -2,8 +2,9 @@
 
 Start: right foot on the deck, left foot on the ground. Observation (54) = the walking
 observation + deck position relative to the base (3) + deck linear and angular velocity (6),
-all in the robot's heading frame. Command: ẋ ∈ [0, 1] m/s, ẏ = 0, ψ̇ steered towards a heading
-target per episode. Gait: 0.75 s double support, then 1.0 s with the left foot swinging
+all in the robot's heading frame. Action: 12 leg targets around the paper's push as joint
+angles on the clock (`tasks.reference`). Command: ẋ ∈ [0, 1] m/s, ẏ = 0, ψ̇ steered towards a
+heading target per episode. Gait: 0.75 s double support, then 1.0 s with the left foot swinging
 (pushing and lifting); the right foot is always in stance. Rewards: the walking terms with
 their weights (the two clock terms re-weighted) plus the paper's five deck terms and an air
 time. The episode ends on a fall or when the right foot has been off the deck for too long.
