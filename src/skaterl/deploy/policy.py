@@ -144,7 +144,7 @@ def from_run(run_dir: Path) -> Policy:
         raise PolicyError(str(e)) from None
     env = tasks.make(config.task, config.env, backend="cpu")
     return Policy(kernels=kernels, biases=biases, obs_mean=obs_mean, obs_std=obs_std,
-                  reference=getattr(env.task, "reference", None),
+                  reference=env.task.reference,
                   meta={**task_meta(env, config.env), "source": str(found),
                         "env_steps": int(meta["iteration"]) * _steps_per_iteration(config),
                         "provenance": _provenance(run_dir, int(meta["iteration"]), config)})

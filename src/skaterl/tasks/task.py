@@ -173,6 +173,7 @@ class Task:
     # the speed plot draws, and the gait diagram's contact rows (label, per-step metric).
     # The reference motions `config.reference` may name (`tasks.reference`); "none" for all.
     references: tuple[str, ...] = ("none",)
+    reference = None          # the `tasks.reference.Reference` table a task builds, if any
     key_metrics: tuple[str, ...] = ()
     table_columns: tuple[str, ...] = ()
     speed_metric: tuple[str, str] = ("speed", "CoM speed (m/s)")
