@@ -288,7 +288,8 @@ def test_the_push_reference_plants_the_left_sole_then_swings_it_forward_and_up()
     assert reemc.LEG_JOINT_NAMES[0].startswith("leg_left")
     left_home, right_home = soles(0.0, 0.0)
     for t, speed in ((0.0, 0.4), (0.3, 0.4), (g.double_support + 0.5, 0.4), (1.2, 0.85)):
-        want = reference.push_foot(t, speed, g.double_support, g.single_support)
+        want = reference.push_foot(t, speed, g.double_support, g.single_support,
+                                   window=env.task.push_window)
         left, right = soles(t / period, speed)
         np.testing.assert_allclose(left - left_home, [want.x, 0.0, want.height], atol=2e-3)
         np.testing.assert_allclose(right, right_home, atol=1e-6)
@@ -300,6 +301,48 @@ def test_the_push_reference_plants_the_left_sole_then_swings_it_forward_and_up()
                                    ref.offset(np.asarray(phase), np.asarray(speed), np),
                                    atol=1e-6)
     assert scenes.balanced_stance("skate").left_sole_height == 0.0
+
+
+def test_above_the_legs_reach_the_push_foot_lands_later_and_the_clock_follows_it():
+    """`reach`: up to 2·MAX_STROKE / 0.75 s the paper's push; faster, the left sole lands when a
+    stroke of ±MAX_STROKE is left before the double support ends, planted at the board's speed,
+    and the clock's swing (and the air-time cap with it) takes the rest of the cycle."""
+    from skaterl.tasks import reference
+
+    env = tasks.make("skate", _quiet("skate"))
+    g, task = env.config.gait, env.task
+    ds, ss = g.double_support, g.single_support
+    assert task.push_window == "reach"
+    slowest_reaching = 2 * reference.MAX_STROKE / ds
+    for speed in (0.2, 0.4, slowest_reaching):
+        for t in np.linspace(0.0, ds + ss, 36):
+            assert (reference.push_foot(t, speed, ds, ss, window="reach")
+                    == reference.push_foot(t, speed, ds, ss, window="full"))
+    assert float(reference.contact_time(1.0, ds, "reach")) == pytest.approx(0.4)
+    landing = ds - 0.4
+    assert reference.push_foot(landing - 0.1, 1.0, ds, ss, window="reach").height > 0.01
+    planted = [reference.push_foot(t, 1.0, ds, ss, window="reach")
+               for t in (landing + 0.01, landing + 0.2, ds - 0.01)]
+    assert all(f.height == 0.0 and f.load > 0 for f in planted)
+    sweep = (planted[0].x - planted[-1].x) / (ds - 0.01 - landing - 0.01)
+    assert sweep == pytest.approx(1.0, rel=1e-6)               # the board's speed over ground
+    assert planted[0].x <= reference.MAX_STROKE
+    assert reference.push_foot(0.1, 1.0, ds, ss, window="full").height == 0.0
+
+    info = {**task.episode_state(np), "command": np.array([1.0, 0.0, 0.0])}
+    scale = float(task.swing_scale(info, np))
+    assert scale == pytest.approx((ds + ss - 0.4) / ss)
+    for t, want in ((0.1, 1.0), (landing + 0.1, -1.0), (ds - 0.1, -1.0), (ds + 0.5, 1.0)):
+        info["phase"] = np.asarray(t / (ds + ss))
+        assert float(task.swing(info, np)[0]) == pytest.approx(want)
+        info["command"] = np.array([0.4, 0.0, 0.0])
+        slow = -1.0 if t < ds else 1.0
+        assert float(task.swing(info, np)[0]) == pytest.approx(slow)
+        info["command"] = np.array([1.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="gait.push_window"):
+        config = _quiet("skate")
+        config.gait.push_window = "glide"
+        tasks.make("skate", config)
 
 
 def test_a_zero_action_follows_the_push_on_the_clock():

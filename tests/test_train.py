@@ -280,12 +280,23 @@ def test_the_skate_discount_horizon_outlasts_the_swing(preset):
 
 
 def test_a_run_saved_before_the_curriculum_and_reference_resumes_without_them():
+    """Keys a saved run or policy predates take the value it was trained with, in a resumed
+    run and in a loaded policy's task alike; a task without the key does not get it."""
+    from skaterl import tasks
+    from skaterl.tasks import config as task_config
     from skaterl.train import config as train_config
     saved = json.loads(json.dumps(train.make_config("skate", "cpu").to_dict()))
     assert saved["env"]["curriculum"]["truck_stiffness_start"] > 1.0   # today's runs have one
     assert saved["env"]["reference"] == "push"
-    del saved["env"]["curriculum"], saved["env"]["reference"]
+    assert saved["env"]["gait"]["push_window"] == "reach"
+    del saved["env"]["curriculum"], saved["env"]["reference"], saved["env"]["gait"]["push_window"]
     old = train_config.from_dict(saved)
     assert old.env.curriculum.swing_start == 1.0
     assert old.env.curriculum.truck_stiffness_start == 1.0
     assert old.env.reference == "none"          # nor the reference motion
+    assert old.env.gait.push_window == "full"   # and the paper's 0.75 s of contact
+    policy_env = task_config.with_defaults(saved["env"], tasks.default_config("skate"))
+    assert policy_env.reference == "none" and policy_env.gait.push_window == "full"
+    assert policy_env.gait.double_support == saved["env"]["gait"]["double_support"]
+    walk = json.loads(json.dumps(train.make_config("walk", "cpu").to_dict()))
+    assert "push_window" not in train_config.from_dict(walk).env.gait

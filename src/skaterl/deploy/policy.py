@@ -109,7 +109,7 @@ def task_meta(env, config) -> dict:
         "joint_low": env.joint_low.tolist(), "joint_high": env.joint_high.tolist(),
         "ctrl_dt": float(config.ctrl_dt), "sim_dt": float(config.sim_dt),
         "gait_period": float(env.schedule.period),
-        "gait": {k: float(v) for k, v in config.gait.items()},
+        "gait": {k: v if isinstance(v, str) else float(v) for k, v in config.gait.items()},
         "obs_scales": {"yaw_rate": float(config.obs_scales.yaw_rate),
                        "command": [float(x) for x in config.obs_scales.command]},
         "command": {k: list(v) if isinstance(v, tuple) else v for k, v in config.command.items()},

@@ -144,7 +144,7 @@ class Runner:
         r = self.readings()
         info["phase"] = gait.advance(info["phase"], task.dt, task.schedule.period, np)
         info["command"] = task.steer(r, info, np)
-        swing = gait.indicators(task.schedule, info["phase"], np)
+        swing = task.swing(info, np)
         in_contact = r.foot_force > self.config.contact_force
         ended, updates = task.task_termination(r, info, np)
         info.update(updates, last_action=action, task_steps=info["task_steps"] + 1)

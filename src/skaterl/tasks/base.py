@@ -217,7 +217,7 @@ class LeggedTask(Env):
         readings = self._read(m)
         info["phase"] = gait.advance(info["phase"], self.dt, self.schedule.period, jnp)
         info["command"] = task.steer(readings, info, jnp)
-        swing = gait.indicators(self.schedule, info["phase"], jnp, info.get("swing_scale", 1.0))
+        swing = task.swing(info, jnp)
         in_contact = readings.foot_force > self.config.contact_force
         task_ended, task_info = task.task_termination(readings, info, jnp)
         info.update(task_info)

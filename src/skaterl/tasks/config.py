@@ -160,11 +160,43 @@ def disable_randomness(config) -> ml_collections.ConfigDict:
     return config
 
 
+# Keys added after runs and policies were saved, each with the value that reproduces how those
+# were trained: a saved config that lacks one (and whose task has it today) gets this value,
+# not today's default.
+PREDATED = {
+    "curriculum": {"env_steps": (0, 0), "swing_start": 1.0, "truck_stiffness_start": 1.0},
+    "reference": "none",             # before the reference motion: around the default pose
+    "gait.push_window": "full",      # before `reach`: the paper's 0.75 s of contact
+}
+
+
+def predated(saved: dict, defaults: dict) -> dict:
+    """The PREDATED entries (dotted key → value) that `defaults` has and `saved` lacks."""
+    out = {}
+    for dotted, value in PREDATED.items():
+        have, want = saved, defaults
+        for part in dotted.split("."):
+            if not isinstance(want, dict) or part not in want:
+                break                              # today's task has no such key
+            if not isinstance(have, dict) or part not in have:
+                out[dotted] = value
+                break
+            have, want = have[part], want[part]
+    return out
+
+
+def set_dotted(config, dotted: str, value) -> None:
+    *path, last = dotted.split(".")
+    for part in path:
+        config = config[part]
+    config[last] = value
+
+
 def with_defaults(saved: dict, defaults: ml_collections.ConfigDict) -> ml_collections.ConfigDict:
     """A saved task config (a policy's `env_config`) completed with the keys it predates."""
     merged = defaults.to_dict()
-    # A policy saved before the reference motion existed acts around the default pose.
-    merged["reference"] = "none"
+    for dotted, value in predated(saved, merged).items():
+        set_dotted(merged, dotted, value)
 
     def update(into, values):
         for key, value in values.items():

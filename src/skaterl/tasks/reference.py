@@ -1,9 +1,11 @@
 """The push as joint angles on the gait clock: a reference motion a policy acts around.
 
-The left sole's path over one cycle (`left_foot`), in the pelvis frame: planted for the double
-support while it sweeps back at the board's speed, then a swing forward 8 cm up; the right sole
-stays on the deck. The flat-foot stance IK (`specs.kinematics`) turns it into the 12 leg angles,
-tabulated once over phase and commanded speed (`Reference.push`). A task with
+The left sole's path over one cycle (`push_foot`), in the pelvis frame: planted while it sweeps
+back at the board's speed, then a swing forward 8 cm up; the right sole stays on the deck. The
+sole is planted for the whole double support (window `full`, the paper's clock) or, with window
+`reach`, only as long as REEM-C's legs can keep up with the board (`contact_time`). The
+flat-foot stance IK (`specs.kinematics`) turns it into the 12 leg angles, tabulated once over
+phase and commanded speed (`Reference.push`). A task with
 `config.reference = "push"` sets its servo targets to
 
     q* = clip(q_default + reference(φ', ẋ_cmd) + action_scale · a, joint limits)
@@ -25,7 +27,12 @@ import numpy as np
 from skaterl.specs import kinematics, reemc
 
 NAMES = ("none", "push")
-MAX_STROKE = 0.2            # m either side of the home position the left sole may sweep
+WINDOWS = ("full", "reach")
+# m either side of the home position the left sole may sweep. The stance IK reaches ±0.25 m on
+# flat ground with the pelvis at 0.80 m (0.3 m thigh and shank: 0.6 m from hip to ankle), so a
+# sole planted for the paper's 0.75 s keeps up with the board only up to 2 × 0.2 / 0.75 =
+# 0.53 m/s; faster, it drags the board back unless it lifts earlier (window `reach`).
+MAX_STROKE = 0.2
 SWING_HEIGHT = 0.08         # m
 SPEEDS = tuple(np.round(np.linspace(0.0, 1.2, 13), 3))   # m/s of the table's rows
 PHASES = 175                # samples per cycle (10 ms of a 1.75 s cycle)
@@ -40,16 +47,36 @@ class LeftFoot:
     load: float         # share of the weight (scripted replays: what the sole sensor reads)
 
 
+def contact_time(speed, double_support: float, window: str = "full", xp=np):
+    """How long (s) the left sole is planted per cycle at a board speed (m/s): the whole double
+    support (`full`), or with `reach` no longer than a stroke of 2·MAX_STROKE lasts at that
+    speed, ending with the double support (0.4 s at 1 m/s). Numbers or arrays (`xp`)."""
+    if window == "full":
+        return xp.asarray(speed) * 0.0 + double_support
+    return xp.minimum(double_support, 2 * MAX_STROKE / xp.maximum(xp.abs(speed), 1e-6))
+
+
+def swing_stretch(speed, double_support: float, single_support: float, window: str = "full",
+                  xp=np):
+    """The left foot's swing over the clock's `single_support`: > 1 where `reach` shortens the
+    contact, the swing then also spanning the start of the double support."""
+    period = double_support + single_support
+    return (period - contact_time(speed, double_support, window, xp)) / single_support
+
+
 def push_foot(t: float, speed: float, double_support: float, single_support: float,
-              load: float = 0.25) -> LeftFoot:
-    """Where the left sole is at time t (s) of the push, with the board at `speed` (m/s)."""
+              load: float = 0.25, window: str = "full") -> LeftFoot:
+    """Where the left sole is at time t (s) of the push, with the board at `speed` (m/s): it
+    lands `contact_time` before the double support ends and lifts when it ends."""
     period = double_support + single_support
     phase = t % period
-    stroke = min(speed * double_support / 2, MAX_STROKE)
-    if phase < double_support:
-        u = phase / double_support
+    contact = float(contact_time(speed, double_support, window))
+    stroke = min(speed * contact / 2, MAX_STROKE)
+    landing = double_support - contact
+    if landing <= phase < double_support:
+        u = (phase - landing) / contact
         return LeftFoot(stroke * (1 - 2 * u), 0.0, load)
-    u = (phase - double_support) / single_support
+    u = ((phase - double_support) % period) / (period - contact)
     return LeftFoot(-stroke * np.cos(np.pi * u), SWING_HEIGHT * np.sin(np.pi * u), 0.0)
 
 
@@ -70,12 +97,13 @@ class Reference:
     offsets: np.ndarray     # (S, P, 12) rad
 
     @classmethod
-    def push(cls, stance: kinematics.Stance, double_support: float,
-             single_support: float) -> Reference:
+    def push(cls, stance: kinematics.Stance, double_support: float, single_support: float,
+             window: str = "full") -> Reference:
         period = double_support + single_support
         home = leg_angles(stance, LeftFoot(0.0, 0.0, 0.0))
         offsets = np.array([[leg_angles(stance, push_foot(k / PHASES * period, speed,
-                                                          double_support, single_support)) - home
+                                                          double_support, single_support,
+                                                          window=window)) - home
                              for k in range(PHASES)] for speed in SPEEDS])
         return cls(np.asarray(SPEEDS, np.float32), offsets.astype(np.float32))
 

@@ -10,7 +10,8 @@ foot the rest. The servo targets (the action) are the joint angles themselves. T
 `score` turns the measurements into reward terms, exactly as in training.
 
     push   the paper's gait on the clock: 0.75 s planted (sweeping back at the board's speed),
-           then a 1.0 s swing forward, 8 cm up
+           then a 1.0 s swing forward, 8 cm up (planted for less above 0.53 m/s, as the task's
+           `gait.push_window` says)
     tap    what the first shipped policy did: 40 ms on the ground, 60 ms up 2 cm, all cycle
     scuff  the left foot dragged along the ground at the board's speed, lightly loaded
     lift   the left foot held 5 cm up: riding on one foot, never pushing
@@ -37,10 +38,11 @@ TAP_DOWN, TAP_UP, TAP_HEIGHT = 0.04, 0.06, 0.02   # s, s, m
 
 
 def left_foot(motion: str, t: float, speed: float, double_support: float,
-              single_support: float) -> LeftFoot:
-    """Where the left sole is at time t (s) of a motion, with the board at `speed` (m/s)."""
+              single_support: float, window: str = "full") -> LeftFoot:
+    """Where the left sole is at time t (s) of a motion, with the board at `speed` (m/s);
+    `window` is the push's (`tasks.reference.contact_time`)."""
     if motion == "push":   # the reference motion itself (`tasks.reference`)
-        return push_foot(t, speed, double_support, single_support, LEFT_LOAD_SHARE)
+        return push_foot(t, speed, double_support, single_support, LEFT_LOAD_SHARE, window)
     if motion == "tap":
         cycle = TAP_DOWN + TAP_UP
         stroke = speed * TAP_DOWN / 2
@@ -77,7 +79,8 @@ class Replay:
 
     def qpos(self, motion, t, speed):
         g = self.task.config.gait
-        foot = left_foot(motion, t, speed, g.double_support, g.single_support)
+        foot = left_foot(motion, t, speed, g.double_support, g.single_support,
+                         g.get("push_window", "full"))
         x = speed * t
         q = self.home.copy()
         q[0] += x

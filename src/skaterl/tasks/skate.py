@@ -4,8 +4,9 @@ Start: right foot on the deck, left foot on the ground. Observation (54) = the w
 observation + deck position relative to the base (3) + deck linear and angular velocity (6),
 all in the robot's heading frame. Action: 12 leg targets around the paper's push as joint
 angles on the clock (`tasks.reference`). Command: ẋ ∈ [0, 1] m/s, ẏ = 0, ψ̇ steered towards a
-heading target per episode. Gait: 0.75 s double support, then 1.0 s with the left foot swinging
-(pushing and lifting); the right foot is always in stance. Rewards: the walking terms with
+heading target per episode. Gait: 0.75 s double support, then 1.0 s with the left foot swinging;
+above 0.53 m/s the left foot lands later, as long as its stroke reaches (`gait.push_window`);
+the right foot is always in stance. Rewards: the walking terms with
 their weights (the two clock terms re-weighted) plus the paper's five deck terms and an air
 time. The episode ends on a fall or when the right foot has been off the deck for too long.
 """
@@ -26,6 +27,7 @@ from skaterl.tasks.task import ObsPart, RewardTerm, Task, walking_reward_terms
 def _skate_terms() -> dict[str, RewardTerm]:
     """The deck terms (the paper gives no weights or σ for its five terms), in scoring order."""
     from skaterl.tasks import rewards as R   # jax.numpy: only the JAX environment scores
+    import jax.numpy as jnp
 
     def deck_heading(s):
         return to_heading(s.readings.task["deck_linvel"], s.readings.yaw)
@@ -40,11 +42,11 @@ def _skate_terms() -> dict[str, RewardTerm]:
             s.reward.deck_tracking_sigma)),
         # (choice) a 1.0 s swing earns +0.1 per cycle, each tap under 0.1 s costs ~0.08
         # (×dt, at touchdown)
-        # (the swing curriculum shortens both with the swing)
+        # (both follow the swing's length: the `reach` window and the swing curriculum)
         "left_foot_air_time": RewardTerm(R.foot_air_time, 10.0, lambda s: (
             s.info["in_contact"][0], s.in_contact[0], s.info["air_steps"][0], s.task.dt,
-            s.reward.air_time.threshold * s.info.get("swing_scale", 1.0),
-            s.reward.air_time.cap * s.info.get("swing_scale", 1.0))),
+            s.reward.air_time.threshold * s.task.swing_scale(s.info, jnp),
+            s.reward.air_time.cap * s.task.swing_scale(s.info, jnp))),
         # (choice) ≈ the 0.4 m/s ride worth one stance score
         "right_foot_speed_on_deck": RewardTerm(R.right_foot_speed_on_deck, 0.5, lambda s: (
             s.readings.sole_linvel[1], s.info["on_deck"], s.reward.right_foot_speed_cap)),
@@ -102,6 +104,13 @@ class Skate(Task):
         config.reward.scales = cls.default_scales()
         config.gait.double_support = 0.75      # s (skate paper)
         config.gait.single_support = 1.0       # s, left foot in swing (skate paper)
+        # (choice) The left foot is planted for the whole double support only while its stroke
+        # reaches: up to 0.53 m/s (`tasks.reference.MAX_STROKE`). Faster, it lands later, for
+        # 2·0.2 m / ẋ_cmd (0.4 s at 1 m/s), and the swing lasts the rest of the cycle. With the
+        # paper's 0.75 s at 0.8–1.0 m/s a planted foot would have to sweep 0.6–0.75 m under
+        # legs that reach ±0.25 m: r2's push capped the board at 0.47–0.50 m/s there
+        # (docs/reward_audit.md, "The push window"). `full`: always 0.75 s.
+        config.gait.push_window = "reach"
         config.command.lin_vel_x = (0.15, 1.05)   # m/s (skate paper: [0, 1]; ours covers the
                                                   # 0.2–1.0 m/s eval grid with a margin)
         config.command.lin_vel_y = (0.0, 0.0)
@@ -156,12 +165,17 @@ class Skate(Task):
 
     def __init__(self, config, default_pose, joint_low, joint_high, robot_weight: float):
         super().__init__(config, default_pose, joint_low, joint_high, robot_weight)
+        self.push_window = config.gait.get("push_window", "full")
+        if self.push_window not in reference.WINDOWS:
+            task_config.fail("gait.push_window", self.push_window,
+                             f"choose one of {', '.join(reference.WINDOWS)}")
         self.reference = None
         if self.reference_name == "push":
             from skaterl.models import scene as scenes
             g = config.gait
             self.reference = reference.Reference.push(scenes.balanced_stance(self.scene),
-                                                      g.double_support, g.single_support)
+                                                      g.double_support, g.single_support,
+                                                      self.push_window)
 
     @classmethod
     def gait_schedule(cls, config) -> gait.GaitSchedule:
@@ -230,6 +244,12 @@ class Skate(Task):
         phase = gait.advance(info["phase"], self.dt, self.schedule.period, xp)
         elapsed = (info["task_steps"] + 1) * self.dt
         return self.reference.offset(phase, info["command"][0], xp, elapsed)
+
+    def swing_scale(self, info, xp):
+        """The curriculum's scale × the left swing's stretch at the commanded speed (`reach`)."""
+        g = self.config.gait
+        return super().swing_scale(info, xp) * reference.swing_stretch(
+            info["command"][0], g.double_support, g.single_support, self.push_window, xp)
 
     def steer(self, r, info, xp):
         """ψ̇_cmd = clip(gain · wrap(ψ_target − ψ_deck), ±max): the board holds its heading."""

@@ -303,6 +303,15 @@ class Task:
         task's reference motion (`tasks.reference`); 0: none."""
         return 0.0
 
+    def swing_scale(self, info: dict, xp):
+        """The swing windows' length over the schedule's (`gait.swing_indicator`'s `scale`) this
+        step, from the step's state: the training curriculum's, where one runs."""
+        return info.get("swing_scale", 1.0)
+
+    def swing(self, info: dict, xp):
+        """Swing indicators (left, right) at the step's clock: +1 swing, −1 stance."""
+        return gait.indicators(self.schedule, info["phase"], xp, self.swing_scale(info, xp))
+
     def steer(self, r: Readings, info: dict, xp):
         """The command this step is scored and observed with (a task may steer it)."""
         return info["command"]

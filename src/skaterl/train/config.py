@@ -13,6 +13,7 @@ import ml_collections
 
 from skaterl import tasks
 from skaterl.sim import BACKENDS
+from skaterl.tasks import config as task_config
 
 PRESETS = ("paper", "cpu", "smoke")
 
@@ -163,10 +164,7 @@ def from_dict(saved: dict) -> ml_collections.ConfigDict:
                 node[key] = value
 
     merge(config, {k: v for k, v in saved.items() if k not in ("versions", "git_commit")}, "")
-    if "curriculum" not in saved.get("env", {}):
-        # A run saved before the training curriculum existed trained without one: it resumes so.
-        config.env.curriculum = {"env_steps": (0, 0), "swing_start": 1.0,
-                                 "truck_stiffness_start": 1.0}
-    if "reference" not in saved.get("env", {}):
-        config.env.reference = "none"    # and before the reference motion, without one
+    # A run saved before a task key existed resumes as it was trained (e.g. no curriculum).
+    for dotted, value in task_config.predated(saved.get("env", {}), config.env.to_dict()).items():
+        task_config.set_dotted(config.env, dotted, value)
     return config
