@@ -290,11 +290,13 @@ def test_a_run_saved_before_the_curriculum_and_reference_resumes_without_them():
     assert saved["env"]["reference"] == "push"
     assert saved["env"]["gait"]["push_window"] == "reach"
     del saved["env"]["curriculum"], saved["env"]["reference"], saved["env"]["gait"]["push_window"]
+    del saved["env"]["reward"]["scales"]["right_foot_placement"]
     old = train_config.from_dict(saved)
     assert old.env.curriculum.swing_start == 1.0
     assert old.env.curriculum.truck_stiffness_start == 1.0
     assert old.env.reference == "none"          # nor the reference motion
     assert old.env.gait.push_window == "full"   # and the paper's 0.75 s of contact
+    assert old.env.reward.scales.right_foot_placement == 0.0   # nor a newer reward term
     policy_env = task_config.with_defaults(saved["env"], tasks.default_config("skate"))
     assert policy_env.reference == "none" and policy_env.gait.push_window == "full"
     assert policy_env.gait.double_support == saved["env"]["gait"]["double_support"]

@@ -234,6 +234,18 @@ def load(scene: str = "skate", robot: str = "legs", visuals: bool = True) -> Sce
     return Scene(name=scene, robot=robot, model=model, xml=spec.to_xml())
 
 
+@functools.lru_cache(maxsize=None)
+def right_sole_on_deck_at_home() -> tuple[float, float]:
+    """(x, y) m of the right sole site in the deck frame at the skate scene's `home` keyframe:
+    where a ride starts the foot."""
+    scene = load("skate", visuals=False)
+    data = home_data(scene)
+    deck = scene.model.body(board.DECK_BODY).id
+    local = data.xmat[deck].reshape(3, 3).T @ (
+        data.site_xpos[scene.model.site("right_sole").id] - data.xpos[deck])
+    return float(local[0]), float(local[1])
+
+
 def home_data(scene: Scene) -> mujoco.MjData:
     """MjData at the `home` keyframe with the servos holding the default pose."""
     data = mujoco.MjData(scene.model)

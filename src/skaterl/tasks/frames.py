@@ -49,10 +49,16 @@ def projected_gravity(quat, xp=None):
     return quat_to_matrix(quat, xp).T @ xp.array([0.0, 0.0, -1.0])
 
 
+def in_deck_frame(point, deck_pos, deck_quat, xp=None):
+    """A world point in the deck's frame (origin at the deck centre, x towards the nose)."""
+    xp = xp or _jnp()
+    return quat_to_matrix(deck_quat, xp).T @ (point - deck_pos)
+
+
 def sole_on_deck(sole_pos, sole_force, deck_pos, deck_quat, on_deck, contact_force, xp=None):
     """Right sole over the deck outline (plus a margin), near its top, and loaded."""
     xp = xp or _jnp()
-    local = quat_to_matrix(deck_quat, xp).T @ (sole_pos - deck_pos)
+    local = in_deck_frame(sole_pos, deck_pos, deck_quat, xp)
     inside = xp.all(xp.abs(local[:2]) < xp.array(DECK_HALF[:2]) + on_deck.margin_xy)
     near_top = local[2] < DECK_HALF[2] + on_deck.max_height
     return inside & near_top & (sole_force > contact_force)

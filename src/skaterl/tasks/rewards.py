@@ -132,6 +132,12 @@ def right_foot_slip_on_deck(deck_linvel_xy, right_foot_linvel_xy):
     return jnp.sum(jnp.square(deck_linvel_xy - right_foot_linvel_xy))
 
 
+def right_foot_off_placement(sole_in_deck_xy, placement_xy):
+    """‖p_right − p_placed‖², m²: the right sole's distance over the deck from where the ride
+    started it (a foot creeping across the deck reaches its edge ~10 s later)."""
+    return jnp.sum(jnp.square(sole_in_deck_xy - placement_xy))
+
+
 def right_foot_rotation_on_deck(deck_angvel_xy, right_foot_angvel_xy):
     """‖ω_deck,xy − ω_right,xy‖², (rad/s)²; skateboarding r5."""
     return jnp.sum(jnp.square(deck_angvel_xy - right_foot_angvel_xy))

@@ -57,6 +57,15 @@ def _skate_terms() -> dict[str, RewardTerm]:
         # "In training"). 0.1 m/s of slip costs 0.4 cm² of base-height error.
         "right_foot_slip_on_deck": RewardTerm(R.right_foot_slip_on_deck, -2.0, lambda s: (
             s.readings.task["deck_linvel"][:2], s.readings.sole_linvel[1, :2])),
+        # (choice) The right sole creeps across the deck, ~1 cm/s sideways: r2 fell after
+        # 5–15 s with it 8–12 cm off the centre line, at the deck's edge. The creep is too slow
+        # for the slip term (quadratic in speed) and takes longer than the 2 s horizon, so
+        # nothing else tells the policy. 5 cm off costs 10 % of a step's reward
+        # (docs/reward_audit.md, "Why the rider falls").
+        "right_foot_placement": RewardTerm(R.right_foot_off_placement, -200.0, lambda s: (
+            frames.in_deck_frame(s.readings.sole_pos[1], s.readings.task["deck_pos"],
+                                 s.readings.task["deck_quat"])[:2],
+            jnp.asarray(s.task.right_foot_placement))),
         # as the torso-rate term r4
         "right_foot_rotation_on_deck": RewardTerm(R.right_foot_rotation_on_deck, -0.1,
                                                   lambda s: (s.readings.task["deck_angvel"][:2],
@@ -91,7 +100,8 @@ class Skate(Task):
     table_columns = ("survival_rate", "speed_error_mps", "mean_deck_speed_mps",
                      "deck_speed_p5_p95_mps", "right_foot_on_deck", "clock_agreement",
                      "pushes_per_cycle", "air_time_per_swing_s", "longest_air_per_swing_s",
-                     "heading_drift_deg_per_10m", "slip_distance_m", "distance_m",
+                     "heading_drift_deg_per_10m", "slip_distance_m", "right_foot_drift_m",
+                     "distance_m",
                      "mech_power_W")
     references = ("none", "push")
     speed_metric = ("deck_speed", "deck speed (m/s)")
@@ -166,12 +176,13 @@ class Skate(Task):
     def __init__(self, config, default_pose, joint_low, joint_high, robot_weight: float):
         super().__init__(config, default_pose, joint_low, joint_high, robot_weight)
         self.push_window = config.gait.get("push_window", "full")
+        from skaterl.models import scene as scenes
+        self.right_foot_placement = scenes.right_sole_on_deck_at_home()
         if self.push_window not in reference.WINDOWS:
             task_config.fail("gait.push_window", self.push_window,
                              f"choose one of {', '.join(reference.WINDOWS)}")
         self.reference = None
         if self.reference_name == "push":
-            from skaterl.models import scene as scenes
             g = config.gait
             self.reference = reference.Reference.push(scenes.balanced_stance(self.scene),
                                                       g.double_support, g.single_support,
@@ -289,7 +300,10 @@ class Skate(Task):
         flat = sole_flat_on_deck(d["right_sole_quat"], d["deck_quat"],
                                  self.config.on_deck.flat_tolerance, xp)
         f32 = xp.float32
+        placed = frames.in_deck_frame(r.sole_pos[1], d["deck_pos"], d["deck_quat"], xp)[:2]
         return {"deck_speed": speed, "deck_speed_error": xp.abs(speed - info["command"][0]),
+                "right_foot_drift": xp.linalg.norm(placed - xp.asarray(
+                    self.right_foot_placement)),
                 "right_foot_on_deck": info["on_deck"].astype(f32),
                 "right_foot_flat": (flat & info["on_deck"]).astype(f32),
                 "deck_x": d["deck_pos"][0], "deck_y": d["deck_pos"][1],
@@ -322,6 +336,7 @@ class Skate(Task):
             "touchdowns_per_cycle": touchdowns.sum(axis=1) / cycles,
             "air_time_per_swing_s": air,
             "heading_drift_deg_per_10m": np.degrees(turned) * 10.0 / np.maximum(distance, 1.0),
+            "right_foot_drift_m": M.last(records["right_foot_drift"], alive),
         }
         return {
             **M.common(records, alive, terminated, dt),
@@ -329,6 +344,7 @@ class Skate(Task):
             "air_time_per_swing_s": float(np.mean(air)),
             "longest_air_per_swing_s": float(np.mean(longest_air)),
             "heading_drift_deg_per_10m": float(np.mean(per_episode["heading_drift_deg_per_10m"])),
+            "right_foot_drift_m": float(np.mean(per_episode["right_foot_drift_m"])),
             "deck_speed_p5_p95_mps": [float(np.quantile(per_episode["mean_deck_speed_mps"], q))
                                       for q in (0.05, 0.95)],
             "per_episode": {k: [round(float(x), 4) for x in v] for k, v in per_episode.items()},
