@@ -106,22 +106,20 @@ def test_zero_action_skater_starts_balanced_with_finite_reward_and_metrics(skate
     assert all(m["right_foot_on_deck"] == 1.0 for _, _, m in history)
     assert all(m["left_foot_contact"] == 1.0 for _, _, m in history)
     assert float(state.pipeline_state.measurements.qpos[2]) > 0.77
-    # Standing still, the right sole stays where the ride placed it: the placement term and
-    # the drift metric read (almost) nothing.
+    # Standing still, the right sole stays where the ride placed it (the drift metric).
     assert max(m["right_foot_drift"] for _, _, m in history) < 0.005
-    assert min(m["reward/right_foot_placement"] for _, _, m in history) > -1e-4
 
 
-def test_the_placement_term_grows_as_the_right_sole_creeps_across_the_deck(skate):
-    """The right sole 5 cm off its placement costs what the term's scale says: 10 % of a
-    typical step's reward (~0.1) at −200 m⁻² × 0.0025 m² × 0.02 s."""
-    env, reset, step = skate
-    scene_offset = np.asarray(env.task.right_foot_placement)
-    assert scene_offset[0] == pytest.approx(0.06, abs=0.02) and abs(scene_offset[1]) < 0.02
-    moved = jnp.asarray(scene_offset) + jnp.array([0.0, 0.05])
-    cost = float(R.right_foot_off_placement(moved, jnp.asarray(scene_offset)))
-    assert cost == pytest.approx(0.0025, rel=1e-5)
-    assert env.config.reward.scales.right_foot_placement * cost * env.dt == pytest.approx(-0.01)
+def test_the_placement_is_where_home_puts_the_right_sole_and_its_cost_is_squared(skate):
+    """The placement is the home keyframe's right sole in the deck frame (~6 cm ahead of the
+    deck centre, on the centre line); 5 cm across the deck from it is 0.0025 m²."""
+    env, _, _ = skate
+    placed = np.asarray(env.task.right_foot_placement)
+    assert placed[0] == pytest.approx(0.06, abs=0.02) and abs(placed[1]) < 0.02
+    moved = jnp.asarray(placed) + jnp.array([0.0, 0.05])
+    assert float(R.right_foot_off_placement(moved, jnp.asarray(placed))) == pytest.approx(
+        0.0025, rel=1e-5)
+    assert float(R.right_foot_off_placement(jnp.asarray(placed), jnp.asarray(placed))) == 0.0
 
 
 def test_a_shove_sideways_knocks_the_skater_over_and_ends_the_episode(skate):

@@ -167,7 +167,7 @@ PREDATED = {
     "curriculum": {"env_steps": (0, 0), "swing_start": 1.0, "truck_stiffness_start": 1.0},
     "reference": "none",             # before the reference motion: around the default pose
     "gait.push_window": "full",      # before `reach`: the paper's 0.75 s of contact
-    "reward.scales.right_foot_placement": 0.0,   # before the term: not scored
+    "reward.scales.right_foot_placement": 0.0,   # before the term: not scored (its default)
 }
 
 

@@ -59,10 +59,10 @@ def _skate_terms() -> dict[str, RewardTerm]:
             s.readings.task["deck_linvel"][:2], s.readings.sole_linvel[1, :2])),
         # (choice) The right sole creeps across the deck, ~1 cm/s sideways: r2 fell after
         # 5–15 s with it 8–12 cm off the centre line, at the deck's edge. The creep is too slow
-        # for the slip term (quadratic in speed) and takes longer than the 2 s horizon, so
-        # nothing else tells the policy. 5 cm off costs 10 % of a step's reward
-        # (docs/reward_audit.md, "Why the rider falls").
-        "right_foot_placement": RewardTerm(R.right_foot_off_placement, -200.0, lambda s: (
+        # for the slip term (quadratic in speed) and takes longer than the 2 s horizon. Off by
+        # default: at −200 (5 cm off costs 10 % of a step's reward) the r2c fine-tune still
+        # crept and fell more (docs/reward_audit.md, "Why the rider falls").
+        "right_foot_placement": RewardTerm(R.right_foot_off_placement, 0.0, lambda s: (
             frames.in_deck_frame(s.readings.sole_pos[1], s.readings.task["deck_pos"],
                                  s.readings.task["deck_quat"])[:2],
             jnp.asarray(s.task.right_foot_placement))),
