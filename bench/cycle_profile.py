@@ -44,8 +44,7 @@ def main() -> None:
     parser.add_argument("--bins", type=int, default=7, help="phase bins per 1.75 s cycle")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    pol = (policy.from_run(args.source) if (args.source / "checkpoints").is_dir()
-           else policy.load(args.source))
+    pol = policy.load(args.source)              # a run folder or a policy folder
     env, speeds, rec, _, _ = evaluate.run_batch(pol, args.speeds, args.episodes, args.seconds,
                                                 seed=args.seed)
     alive, _ = metrics.alive_mask(rec["terminated"])

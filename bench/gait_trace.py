@@ -32,8 +32,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--width", type=int, default=150, help="steps printed per episode")
     args = parser.parse_args()
-    pol = (policy.from_run(args.source) if (args.source / "checkpoints").is_dir()
-           else policy.load(args.source))
+    pol = policy.load(args.source)              # a run folder or a policy folder
     env, speeds, rec, _, _ = evaluate.run_batch(pol, args.speeds, args.episodes, args.seconds,
                                                 seed=args.seed)
     alive, _ = metrics.alive_mask(rec["terminated"])

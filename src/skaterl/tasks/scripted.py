@@ -79,8 +79,7 @@ class Replay:
 
     def qpos(self, motion, t, speed):
         g = self.task.config.gait
-        foot = left_foot(motion, t, speed, g.double_support, g.single_support,
-                         g.get("push_window", "full"))
+        foot = left_foot(motion, t, speed, g.double_support, g.single_support, g.push_window)
         x = speed * t
         q = self.home.copy()
         q[0] += x

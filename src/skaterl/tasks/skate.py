@@ -119,7 +119,7 @@ class Skate(Task):
         # 2·0.2 m / ẋ_cmd (0.4 s at 1 m/s), and the swing lasts the rest of the cycle. With the
         # paper's 0.75 s at 0.8–1.0 m/s a planted foot would have to sweep 0.6–0.75 m under
         # legs that reach ±0.25 m: r2's push capped the board at 0.47–0.50 m/s there
-        # (docs/reward_audit.md, "The push window"). `full`: always 0.75 s.
+        # (docs/reward_audit.md, "Where the speed goes"). `full`: always 0.75 s.
         config.gait.push_window = "reach"
         config.command.lin_vel_x = (0.15, 1.05)   # m/s (skate paper: [0, 1]; ours covers the
                                                   # 0.2–1.0 m/s eval grid with a margin)
@@ -175,7 +175,7 @@ class Skate(Task):
 
     def __init__(self, config, default_pose, joint_low, joint_high, robot_weight: float):
         super().__init__(config, default_pose, joint_low, joint_high, robot_weight)
-        self.push_window = config.gait.get("push_window", "full")
+        self.push_window = config.gait.push_window   # saved configs: tasks.config.PREDATED
         from skaterl.models import scene as scenes
         self.right_foot_placement = scenes.right_sole_on_deck_at_home()
         if self.push_window not in reference.WINDOWS:
