@@ -1,5 +1,6 @@
 """The walk and skate tasks: layout, rollouts, termination, NaN handling, randomisation, config."""
 
+import functools
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -285,7 +286,8 @@ def test_the_curriculum_shortens_the_swing_and_stiffens_the_trucks_only_while_tr
 
 def test_the_push_reference_plants_the_left_sole_then_swings_it_forward_and_up():
     """The table is the stance IK of the push: forward kinematics of home + offset puts the
-    left sole where `push_foot` says, the right sole stays put, numpy and JAX agree."""
+    left sole where `push_foot` says and both soles `weight_shift` to the left of the pelvis
+    (the pelvis over towards the deck foot); numpy and JAX agree."""
     from skaterl.models import scene as scenes
     from skaterl.specs import kinematics, reemc
     from skaterl.tasks import reference
@@ -295,19 +297,21 @@ def test_the_push_reference_plants_the_left_sole_then_swings_it_forward_and_up()
     period = g.double_support + g.single_support
     home = np.asarray(env.default_pose)
 
-    def soles(phase, speed):
-        q = home + np.asarray(ref.offset(np.asarray(phase), np.asarray(speed), np))
+    def soles(offset):
+        q = home + offset
         return [kinematics.sole_pose_in_base(side, q[i:i + 6])[:3, 3]
                 for side, i in (("left", 0), ("right", 6))]
 
     assert reemc.LEG_JOINT_NAMES[0].startswith("leg_left")
-    left_home, right_home = soles(0.0, 0.0)
+    left_home, right_home = soles(0.0)
     for t, speed in ((0.0, 0.4), (0.3, 0.4), (g.double_support + 0.5, 0.4), (1.2, 0.85)):
         want = reference.push_foot(t, speed, g.double_support, g.single_support,
                                    window=env.task.push_window)
-        left, right = soles(t / period, speed)
-        np.testing.assert_allclose(left - left_home, [want.x, 0.0, want.height], atol=2e-3)
-        np.testing.assert_allclose(right, right_home, atol=1e-6)
+        shift = reference.weight_shift(t, speed, g.double_support, g.single_support,
+                                       g.weight_shift, env.task.push_window)
+        left, right = soles(np.asarray(ref.offset(np.asarray(t / period), np.asarray(speed), np)))
+        np.testing.assert_allclose(left - left_home, [want.x, shift, want.height], atol=2e-3)
+        np.testing.assert_allclose(right - right_home, [0.0, shift, 0.0], atol=2e-3)
     assert reference.push_foot(g.double_support + 0.5, 0.4, g.double_support,
                                g.single_support).height == reference.SWING_HEIGHT
     phases, speeds = jnp.linspace(0.0, 0.99, 7), jnp.linspace(0.1, 1.1, 7)
@@ -316,6 +320,27 @@ def test_the_push_reference_plants_the_left_sole_then_swings_it_forward_and_up()
                                    ref.offset(np.asarray(phase), np.asarray(speed), np),
                                    atol=1e-6)
     assert scenes.balanced_stance("skate").left_sole_height == 0.0
+
+
+def test_the_weight_shift_is_whole_in_the_air_gone_mid_plant_and_smooth():
+    """The pelvis stands `gait.weight_shift` towards the deck foot while the left foot is in
+    the air, none in the middle of the paper's 0.75 s plant, and moves there without a jump; a
+    short plant (`reach` at 1 m/s, 0.4 s) keeps some of it. Saved configs predate it (0 m)."""
+    from skaterl.tasks import config as task_config
+    from skaterl.tasks import reference
+
+    g = tasks.default_config("skate").gait
+    ds, ss, size = g.double_support, g.single_support, g.weight_shift
+    assert size == pytest.approx(0.04)
+    shift = functools.partial(reference.weight_shift, double_support=ds, single_support=ss,
+                              size=size, window="reach")
+    for speed in (0.2, 0.4, 1.0):
+        assert all(shift(t, speed) == size for t in np.linspace(ds, ds + ss, 20, endpoint=False))
+        path = np.array([shift(t, speed) for t in np.linspace(0.0, ds + ss, 1751)])
+        assert np.abs(np.diff(path)).max() < size * 0.01           # ≤ 1 % of it per ms
+    assert shift(ds / 2, 0.4) == 0.0
+    assert 0.0 < shift(ds - 0.2, 1.0) < size
+    assert task_config.PREDATED["gait.weight_shift"] == 0.0
 
 
 def test_above_the_legs_reach_the_push_foot_lands_later_and_the_clock_follows_it():

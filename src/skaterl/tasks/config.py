@@ -168,6 +168,7 @@ PREDATED = {
     "reference": "none",             # before the reference motion: around the default pose
     "gait.push_window": "full",      # before `reach`: the paper's 0.75 s of contact
     "reward.scales.right_foot_placement": 0.0,   # before the term: not scored (its default)
+    "gait.weight_shift": 0.0,        # before the weight shift: the pelvis between the feet
 }
 
 

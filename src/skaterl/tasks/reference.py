@@ -36,6 +36,7 @@ MAX_STROKE = 0.2
 SWING_HEIGHT = 0.08         # m
 SPEEDS = tuple(np.round(np.linspace(0.0, 1.2, 13), 3))   # m/s of the table's rows
 PHASES = 175                # samples per cycle (10 ms of a 1.75 s cycle)
+SHIFT_EASE_S = 0.25         # s over which the weight shift eases out and back in (choice)
 RAMP_S = 0.5                # s over which an episode fades the reference in (choice: from the
                             # home pose a random phase can ask for the sole 15 cm away at once)
 
@@ -80,10 +81,33 @@ def push_foot(t: float, speed: float, double_support: float, single_support: flo
     return LeftFoot(-stroke * np.cos(np.pi * u), SWING_HEIGHT * np.sin(np.pi * u), 0.0)
 
 
-def leg_angles(stance: kinematics.Stance, foot: LeftFoot) -> np.ndarray:
-    """The 12 leg angles (PAL order) with the left sole at `foot`, the right one at `stance`."""
+def weight_shift(t: float, speed: float, double_support: float, single_support: float,
+                 size: float, window: str = "full") -> float:
+    """How far (m) the pelvis stands towards the deck foot at time t (s) of the push: `size`
+    while the left foot is in the air, eased (smoothstep over `SHIFT_EASE_S`) out after the left
+    sole lands and back in before it lifts, so a short plant (`reach`) never fully returns."""
+    period = double_support + single_support
+    phase = t % period
+    landing = double_support - float(contact_time(speed, double_support, window))
+    if not landing <= phase < double_support:
+        return size
+
+    def ease(u):
+        u = min(max(u, 0.0), 1.0)
+        return u * u * (3.0 - 2.0 * u)
+
+    planted = min(ease((phase - landing) / SHIFT_EASE_S),
+                  ease((double_support - phase) / SHIFT_EASE_S))
+    return size * (1.0 - planted)
+
+
+def leg_angles(stance: kinematics.Stance, foot: LeftFoot, shift: float = 0.0) -> np.ndarray:
+    """The 12 leg angles (PAL order) with the left sole at `foot`, the right one at `stance`,
+    and the pelvis `shift` m towards the right sole (both soles move by +shift in the pelvis
+    frame's y)."""
     moved = dataclasses.replace(
-        stance, left_sole_xy=(stance.left_sole_xy[0] + foot.x, stance.left_sole_xy[1]),
+        stance, left_sole_xy=(stance.left_sole_xy[0] + foot.x, stance.left_sole_xy[1] + shift),
+        right_sole_xy=(stance.right_sole_xy[0], stance.right_sole_xy[1] + shift),
         left_sole_height=foot.height)
     angles = kinematics.stance_leg_angles(moved)
     return np.array([angles[n] for n in reemc.LEG_JOINT_NAMES])
@@ -98,13 +122,19 @@ class Reference:
 
     @classmethod
     def push(cls, stance: kinematics.Stance, double_support: float, single_support: float,
-             window: str = "full") -> Reference:
+             window: str = "full", shift: float = 0.0) -> Reference:
+        """The push's table; `shift` (m) moves the pelvis towards the deck foot while the left
+        foot is in the air (`weight_shift`)."""
         period = double_support + single_support
         home = leg_angles(stance, LeftFoot(0.0, 0.0, 0.0))
-        offsets = np.array([[leg_angles(stance, push_foot(k / PHASES * period, speed,
-                                                          double_support, single_support,
-                                                          window=window)) - home
-                             for k in range(PHASES)] for speed in SPEEDS])
+
+        def angles(t, speed):
+            foot = push_foot(t, speed, double_support, single_support, window=window)
+            return leg_angles(stance, foot, weight_shift(t, speed, double_support,
+                                                         single_support, shift, window))
+
+        offsets = np.array([[angles(k / PHASES * period, speed) - home for k in range(PHASES)]
+                            for speed in SPEEDS])
         return cls(np.asarray(SPEEDS, np.float32), offsets.astype(np.float32))
 
     def offset(self, phase, speed, xp=np, elapsed=None):

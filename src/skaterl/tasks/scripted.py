@@ -11,7 +11,8 @@ foot the rest. The servo targets (the action) are the joint angles themselves. T
 
     push   the paper's gait on the clock: 0.75 s planted (sweeping back at the board's speed),
            then a 1.0 s swing forward, 8 cm up (planted for less above 0.53 m/s, as the task's
-           `gait.push_window` says)
+           `gait.push_window` says), the pelvis `gait.weight_shift` over towards the deck foot
+           while the left foot is up
     tap    what the first shipped policy did: 40 ms on the ground, 60 ms up 2 cm, all cycle
     scuff  the left foot dragged along the ground at the board's speed, lightly loaded
     lift   the left foot held 5 cm up: riding on one foot, never pushing
@@ -29,7 +30,7 @@ from skaterl.models import scene as scenes
 from skaterl.sim.base import Measurements
 from skaterl.specs import reemc
 from skaterl.specs import skateboard as board
-from skaterl.tasks.reference import LeftFoot, leg_angles, push_foot
+from skaterl.tasks.reference import LeftFoot, leg_angles, push_foot, weight_shift
 
 MOTIONS = ("push", "tap", "scuff", "lift", "stand")
 LEFT_LOAD_SHARE = 0.25      # of the weight on a planted push foot (the rider stays on the deck)
@@ -80,11 +81,14 @@ class Replay:
     def qpos(self, motion, t, speed):
         g = self.task.config.gait
         foot = left_foot(motion, t, speed, g.double_support, g.single_support, g.push_window)
+        shift = (weight_shift(t, speed, g.double_support, g.single_support, g.weight_shift,
+                              g.push_window) if motion == "push" else 0.0)
         x = speed * t
         q = self.home.copy()
         q[0] += x
+        q[1] -= shift                  # the pelvis over towards the deck foot, soles in place
         q[self.deck_adr] += x
-        q[self.leg_adr] = leg_angles(self.stance, foot)
+        q[self.leg_adr] = leg_angles(self.stance, foot, shift)
         q[self.wheel_adr] = x / board.DEFAULT.wheel_radius
         return q, foot
 

@@ -121,6 +121,12 @@ class Skate(Task):
         # legs that reach ±0.25 m: r2's push capped the board at 0.47–0.50 m/s there
         # (docs/reward_audit.md, "Where the speed goes"). `full`: always 0.75 s.
         config.gait.push_window = "reach"
+        # (choice) The push reference stands the pelvis 4 cm towards the deck foot while the
+        # left foot is in the air (`tasks.reference.weight_shift`). Without it r2's swing kept
+        # its pelvis at 0.73–0.78 of the way from the left sole to the right one, the deck
+        # rolled 2–3° towards the left foot and the left foot came down mid-swing carrying
+        # 340–640 N (docs/reward_audit.md, "The weight shift").
+        config.gait.weight_shift = 0.04        # m
         config.command.lin_vel_x = (0.15, 1.05)   # m/s (skate paper: [0, 1]; ours covers the
                                                   # 0.2–1.0 m/s eval grid with a margin)
         config.command.lin_vel_y = (0.0, 0.0)
@@ -186,7 +192,7 @@ class Skate(Task):
             g = config.gait
             self.reference = reference.Reference.push(scenes.balanced_stance(self.scene),
                                                       g.double_support, g.single_support,
-                                                      self.push_window)
+                                                      self.push_window, g.weight_shift)
 
     @classmethod
     def gait_schedule(cls, config) -> gait.GaitSchedule:
