@@ -1,6 +1,7 @@
-"""Where a skate policy gains and loses speed over the push cycle: deck speed and the left
-foot's ground contact averaged over the gait phase, per commanded speed, from eval episodes of a
-run's latest checkpoint or of a policy folder (nominal physics, after the first cycle).
+"""Where a skate policy gains and loses speed over the push cycle: deck speed, the left foot's
+ground contact, the share of the soles' load on the deck foot and the deck's roll averaged over
+the gait phase, per commanded speed, from eval episodes of a run's latest checkpoint or of a
+policy folder (nominal physics, after the first cycle).
 
     python bench/cycle_profile.py runs/skate-r2 [--speeds 0.4 0.8] [--episodes 8] [--bins 7]
 
@@ -21,6 +22,11 @@ from skaterl.eval import evaluate
 from skaterl.tasks import metrics
 
 
+ROWS = {"deck_speed": ("deck m/s", "{:+.2f}"), "left_foot_contact": ("left foot down", "{:.2f}"),
+        "deck_foot_load": ("load on the deck foot", "{:.2f}"),
+        "deck_roll": ("deck roll °", "{:+.1f}")}
+
+
 def profile(records, alive, dt: float, period: float, bins: int, rows) -> dict[str, np.ndarray]:
     """(bins,) means over the alive steps of `rows`, by phase bin, after the first cycle."""
     steps = records["deck_speed"].shape[1]
@@ -28,7 +34,7 @@ def profile(records, alive, dt: float, period: float, bins: int, rows) -> dict[s
     which = np.minimum((phase * bins).astype(int), bins - 1)
     keep = metrics.after_first_cycle(alive, dt, period)[rows].astype(bool)
     out = {}
-    for key in ("deck_speed", "left_foot_contact"):
+    for key in ROWS:
         values = records[key][rows]
         out[key] = np.array([values[:, which == b][keep[:, which == b]].mean()
                              if keep[:, which == b].any() else np.nan for b in range(bins)])
@@ -59,10 +65,9 @@ def main() -> None:
     for i, speed in enumerate(speeds):
         rows = slice(i * args.episodes, (i + 1) * args.episodes)
         p = profile(rec, alive, env.dt, period, args.bins, rows)
-        print(f"| {speed:.1f} | deck m/s | " + " | ".join(f"{v:+.2f}" for v in p["deck_speed"])
-              + " |")
-        print(f"| {speed:.1f} | left foot down | "
-              + " | ".join(f"{v:.2f}" for v in p["left_foot_contact"]) + " |")
+        p["deck_roll"] = np.degrees(p["deck_roll"])
+        for key, (label, fmt) in ROWS.items():
+            print(f"| {speed:.1f} | {label} | " + " | ".join(fmt.format(v) for v in p[key]) + " |")
 
 
 if __name__ == "__main__":

@@ -301,7 +301,7 @@ class Skate(Task):
 
     def task_metrics(self, r, info, xp):
         d = r.task
-        _, _, deck_yaw = roll_pitch_yaw(d["deck_quat"], xp)
+        deck_roll, _, deck_yaw = roll_pitch_yaw(d["deck_quat"], xp)
         speed = to_heading(d["deck_linvel"], deck_yaw, xp)[0]
         flat = sole_flat_on_deck(d["right_sole_quat"], d["deck_quat"],
                                  self.config.on_deck.flat_tolerance, xp)
@@ -314,7 +314,10 @@ class Skate(Task):
                 "right_foot_flat": (flat & info["on_deck"]).astype(f32),
                 "deck_x": d["deck_pos"][0], "deck_y": d["deck_pos"][1],
                 "right_foot_slip": xp.linalg.norm(d["deck_linvel"][:2] - r.sole_linvel[1, :2]),
-                "heading": deck_yaw, "deck_yaw_rate": d["deck_angvel"][2]}
+                "heading": deck_yaw, "deck_yaw_rate": d["deck_angvel"][2], "deck_roll": deck_roll,
+                # share of the soles' load on the deck foot: 1 while the left foot is up
+                "deck_foot_load": r.foot_force[1] / xp.maximum(r.foot_force[0] + r.foot_force[1],
+                                                               1.0)}
 
     # -- per episode -------------------------------------------------------------------------
     def episode_metrics(self, records, alive, terminated, dt):
