@@ -405,3 +405,38 @@ def test_a_zero_action_follows_the_push_on_the_clock():
         tasks.make("skate", _quiet("skate", reference="glide"))
     with pytest.raises(ValueError, match="reference"):
         tasks.make("walk", _quiet("walk", reference="push"))
+
+
+def test_the_deck_term_pays_a_steady_ride_not_a_speed_that_swings_about_the_same_mean():
+    """With the deck's velocity averaged over a push cycle (`reward.deck_tracking_average_s`),
+    a deck that swings 0.03 → 0.6 → 0.03 m/s every 1.75 s (r2's, at a 0.6 m/s command) earns
+    less than a steady deck at its mean speed; scored instantaneously (0 s) the narrow kernel
+    paid the swinging one almost twice as much."""
+    import types
+
+    from skaterl.tasks import rewards as R
+
+    def paid(average_s, speeds):
+        config = _quiet("skate")
+        config.reward.deck_tracking_average_s = average_s
+        task = tasks.make("skate", config).task
+        info = task.episode_state(np)
+        total = []
+        for v in speeds:
+            r = types.SimpleNamespace(task={"deck_linvel": np.array([v, 0.0, 0.0])}, yaw=0.0)
+            info = task.track(r, info, np)
+            total.append(float(R.linvel_tracking(jnp.array([0.6, 0.0]),
+                                                 jnp.asarray(info["deck_velocity_mean"]),
+                                                 config.reward.deck_tracking_sigma)))
+        return np.mean(total[-5 * 88:])           # the last 5 cycles of 20 ms steps
+
+    t = np.arange(20 * 88) * 0.02
+    swinging = 0.315 - 0.285 * np.cos(2 * np.pi * t / 1.75)
+    steady = np.full_like(t, 0.315)                   # the swinging one's mean
+    assert paid(1.75, swinging) < 1.005 * paid(1.75, steady)
+    assert paid(0.0, swinging) > 1.9 * paid(0.0, steady)    # almost twice as much
+    assert tasks.default_config("skate").reward.deck_tracking_average_s == 1.75
+    assert task_config.PREDATED["reward.deck_tracking_average_s"] == 0.0
+    with pytest.raises(ValueError, match="deck_tracking_average_s"):
+        tasks.make("skate", _quiet("skate", reward={**_quiet("skate").reward.to_dict(),
+                                                    "deck_tracking_average_s": -1.0}))

@@ -221,6 +221,7 @@ class LeggedTask(Env):
         in_contact = readings.foot_force > self.config.contact_force
         task_ended, task_info = task.task_termination(readings, info, jnp)
         info.update(task_info)
+        info.update(task.track(readings, info, jnp))
         fell = task.fell(readings, jnp) | task_ended
         step = Step(task, readings, action, info, swing, in_contact, fell)
         terms = {name: term.func(*term.inputs(step)) for name, term in self.terms.items()

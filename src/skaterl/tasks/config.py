@@ -169,6 +169,7 @@ PREDATED = {
     "gait.push_window": "full",      # before `reach`: the paper's 0.75 s of contact
     "reward.scales.right_foot_placement": 0.0,   # before the term: not scored (its default)
     "gait.weight_shift": 0.0,        # before the weight shift: the pelvis between the feet
+    "reward.deck_tracking_average_s": 0.0,   # before the average: the instantaneous deck speed
 }
 
 

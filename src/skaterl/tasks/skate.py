@@ -29,13 +29,11 @@ def _skate_terms() -> dict[str, RewardTerm]:
     from skaterl.tasks import rewards as R   # jax.numpy: only the JAX environment scores
     import jax.numpy as jnp
 
-    def deck_heading(s):
-        return to_heading(s.readings.task["deck_linvel"], s.readings.yaw)
-
     return {
         # (choice) as the walking velocity term r1 it mirrors; skateboarding r1
+        # (choice) of the deck's velocity averaged over a push cycle (`Skate.track`)
         "deck_linvel_tracking": RewardTerm(R.linvel_tracking, 3.0, lambda s: (
-            s.info["command"][:2], deck_heading(s)[:2], s.reward.deck_tracking_sigma)),
+            s.info["command"][:2], s.info["deck_velocity_mean"], s.reward.deck_tracking_sigma)),
         # (choice) as the walking yaw-rate term r2; skateboarding r2
         "deck_yaw_rate_tracking": RewardTerm(R.yaw_rate_tracking, 3.0, lambda s: (
             s.info["command"][2], s.readings.task["deck_angvel"][2],
@@ -153,6 +151,14 @@ class Skate(Task):
         config.reward.deck_tracking_sigma = 0.05   # (m/s)², (rad/s)² (choice): 0.1 m/s of error
         # costs 18 % of the deck terms (Barkour's 0.25 costs 4 %); the CoM terms r1/r2 keep 0.25,
         # so a robot standing still at a 1 m/s command still feels a gradient.
+        # (choice) The deck term scores the deck's velocity averaged over the last 1.75 s, one
+        # push cycle, not the instantaneous one. Against a
+        # narrow kernel an error beyond √(σ/2) = 0.16 m/s pays more for a speed that swings
+        # than for a steady one with the same mean, and r2 did just that: its deck went from
+        # 0.03 to 0.60 m/s and back every cycle at a 0.6 m/s command (the rider's CoM 0.14 to
+        # 0.42), reaching the commanded speed only at the end of each push
+        # (docs/reward_audit.md, "The deck's speed swings"). 0: instantaneous.
+        config.reward.deck_tracking_average_s = 1.75
         config.reward.contact_full_force_share = 0.15   # (choice) a pushing left foot carries
         # 10–30 % of the weight (the rider stays on the deck); Singh's m·g/2 scored a real push < 0
         config.reward.air_time = {"threshold": 0.5,   # s: half the commanded 1.0 s swing
@@ -217,6 +223,9 @@ class Skate(Task):
 
     def validate(self):
         c = self.config
+        if not c.reward.deck_tracking_average_s >= 0:
+            task_config.fail("reward.deck_tracking_average_s", c.reward.deck_tracking_average_s,
+                             "must be ≥ 0 s (0: the instantaneous velocity)")
         if not c.reward.deck_tracking_sigma > 0:
             task_config.fail("reward.deck_tracking_sigma", c.reward.deck_tracking_sigma,
                              "must be > 0")
@@ -234,11 +243,29 @@ class Skate(Task):
         import jax.numpy as jnp
         low, high = self.config.heading.target_offset
         return {"off_deck_steps": jnp.zeros((), jnp.int32), "on_deck": jnp.ones((), bool),
-                "heading_target": jax.random.uniform(rng, minval=low, maxval=high)}
+                "heading_target": jax.random.uniform(rng, minval=low, maxval=high),
+                **self.episode_state(jnp, deck_only=True)}
 
-    def episode_state(self, xp=np):
+    def episode_state(self, xp=np, deck_only=False):
+        deck = {"deck_velocity_history": xp.zeros((self.deck_tracking_window, 2)),
+                "deck_velocity_mean": xp.zeros(2)}
+        if deck_only:
+            return deck
         return {"off_deck_steps": xp.zeros((), xp.int32), "on_deck": xp.ones((), bool),
-                "heading_target": xp.zeros(())}
+                "heading_target": xp.zeros(()), **deck}
+
+    def track(self, r, info, xp):
+        """The deck's xy velocity in the heading frame, averaged over the last
+        `reward.deck_tracking_average_s` (a window of whole control steps; the steps before an
+        episode's first count as standing still); 0 s: this step's."""
+        velocity = to_heading(r.task["deck_linvel"], r.yaw, xp)[:2]
+        history = xp.concatenate([velocity[None], info["deck_velocity_history"][:-1]])
+        return {"deck_velocity_history": history, "deck_velocity_mean": history.mean(axis=0)}
+
+    @property
+    def deck_tracking_window(self) -> int:
+        """Control steps the deck term's velocity is averaged over (≥ 1)."""
+        return max(1, int(round(self.config.reward.deck_tracking_average_s / self.dt)))
 
     # -- shared by the JAX task and the deploy runner ----------------------------------------
     def read_task(self, s, xp):

@@ -324,6 +324,11 @@ class Task:
         """(ended, episode-state updates): the task's own reasons to end an episode."""
         return xp.asarray(False), {}
 
+    def track(self, r: Readings, info: dict, xp) -> dict:
+        """Episode-state updates the reward reads and nothing else does (JAX task only; the
+        deploy runner has no reward)."""
+        return {}
+
     def foot_speed(self, r: Readings, swing, xp=None):
         """Speed (m/s) of each sole that the swing-speed clock (r11) scores: over the ground."""
         xp = xp or frames._jnp()
