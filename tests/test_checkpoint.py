@@ -1,5 +1,6 @@
-"""Checkpoint layout checks: a per-step metric added or dropped since a checkpoint was written
-does not stop a resume; any other difference in the state is a clear error."""
+"""Checkpoint layout checks: a per-step metric or an episode-state entry added or dropped since
+a checkpoint was written does not stop a resume; any other difference in the state is a clear
+error."""
 
 import jax.numpy as jnp
 import numpy as np
@@ -13,6 +14,7 @@ from skaterl.train import checkpoint as ckpt
 class EnvState:
     obs: jnp.ndarray
     metrics: dict
+    info: dict
 
 
 @struct.dataclass
@@ -21,9 +23,10 @@ class Carry:
     params: jnp.ndarray
 
 
-def _carry(metrics, obs_size=3):
+def _carry(metrics, obs_size=3, info=None):
+    info = {"phase": jnp.float32(0.25)} if info is None else info
     return Carry(EnvState(jnp.arange(obs_size, dtype=jnp.float32),
-                          {k: jnp.float32(v) for k, v in metrics.items()}),
+                          {k: jnp.float32(v) for k, v in metrics.items()}, info),
                  jnp.ones(2, jnp.float32))
 
 
@@ -35,6 +38,16 @@ def test_a_checkpoint_resumes_after_a_metric_was_added_or_dropped(tmp_path):
     assert float(tree.env_state.metrics["speed"]) == 1.5          # kept from the checkpoint
     assert float(tree.env_state.metrics["new"]) == 0.0            # the template's value
     np.testing.assert_array_equal(tree.env_state.obs, [0, 1, 2])
+
+
+def test_a_checkpoint_resumes_after_the_task_added_or_dropped_episode_state(tmp_path):
+    ckpt.save(tmp_path, 3, _carry({}, info={"phase": jnp.float32(0.6), "old": jnp.int32(4)}),
+              {"task": "skate"})
+    fresh = {"phase": jnp.float32(0.0), "history": jnp.zeros((4, 2), jnp.float32)}
+    tree, _ = ckpt.load(tmp_path / "00000003", _carry({}, info=fresh), {"task": "skate"})
+    assert float(tree.env_state.info["phase"]) == pytest.approx(0.6)   # kept
+    np.testing.assert_array_equal(tree.env_state.info["history"], np.zeros((4, 2)))  # fresh
+    assert "old" not in tree.env_state.info
 
 
 def test_any_other_layout_change_is_a_clear_error(tmp_path):

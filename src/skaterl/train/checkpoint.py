@@ -98,6 +98,10 @@ def read_meta(path: Path) -> dict:
 # Leaves recomputed on every step (a task's per-step metrics): a checkpoint written before a
 # metric was added or removed still resumes exactly.
 STEP_OUTPUTS = ".env_state.metrics["
+# Episode state (`info`): a checkpoint written before a task added an entry resumes with that
+# entry at its value in `template`, a freshly reset batch (its episode-start value); an entry
+# the task no longer has is dropped.
+EPISODE_STATE = ".env_state.info["
 
 
 def load(path: Path, template, expect: dict, process_index: int = 0):
@@ -112,14 +116,15 @@ def load(path: Path, template, expect: dict, process_index: int = 0):
     paths, leaves, treedef = _leaves(template)
     saved = {name: i for i, name in enumerate(meta["paths"])}
     differ = sorted(set(paths) ^ set(saved))
-    if any(not name.startswith(STEP_OUTPUTS) for name in differ) or (
+    if any(not name.startswith((STEP_OUTPUTS, EPISODE_STATE)) for name in differ) or (
             not differ and meta["paths"] != paths):
         raise CheckpointError(f"checkpoint {path} holds a different state layout "
                               f"(first differing entry: {differ[0] if differ else 'order'})")
     file = path / f"process_{process_index}.npz"
     try:
         with np.load(file, allow_pickle=False) as data:
-            # A per-step output the checkpoint predates starts as the template's value.
+            # A per-step output or episode state the checkpoint predates starts as the
+            # template's value.
             arrays = [data[f"leaf_{saved[name]:05d}"] if name in saved else np.asarray(want)
                       for name, want in zip(paths, leaves)]
     except FileNotFoundError:
