@@ -22,7 +22,8 @@ from skaterl.eval import evaluate
 from skaterl.tasks import metrics
 
 
-ROWS = {"deck_speed": ("deck m/s", "{:+.2f}"), "left_foot_contact": ("left foot down", "{:.2f}"),
+ROWS = {"deck_speed": ("deck m/s", "{:+.2f}"), "speed": ("rider's CoM m/s", "{:+.2f}"),
+        "left_foot_contact": ("left foot down", "{:.2f}"),
         "deck_foot_load": ("load on the deck foot", "{:.2f}"),
         "deck_roll": ("deck roll °", "{:+.1f}")}
 
