@@ -341,6 +341,10 @@ def test_the_weight_shift_is_whole_in_the_air_gone_mid_plant_and_smooth():
     assert shift(ds / 2, 0.4) == 0.0
     assert 0.0 < shift(ds - 0.2, 1.0) < size
     assert task_config.PREDATED["gait.weight_shift"] == 0.0
+    config = _quiet("skate")
+    config.gait.weight_shift = 0.3
+    with pytest.raises(ValueError, match=r"gait.weight_shift.*\[0, 0.11\] m"):
+        tasks.make("skate", config)
 
 
 def test_above_the_legs_reach_the_push_foot_lands_later_and_the_clock_follows_it():
@@ -420,13 +424,13 @@ def test_the_deck_term_pays_a_steady_ride_not_a_speed_that_swings_about_the_same
         config = _quiet("skate")
         config.reward.deck_tracking_average_s = average_s
         task = tasks.make("skate", config).task
-        info = task.episode_state(np)
+        info = task.deck_history_start(np)
         total = []
         for v in speeds:
             r = types.SimpleNamespace(task={"deck_linvel": np.array([v, 0.0, 0.0])}, yaw=0.0)
             info = task.track(r, info, np)
             total.append(float(R.linvel_tracking(jnp.array([0.6, 0.0]),
-                                                 jnp.asarray(info["deck_velocity_mean"]),
+                                                 jnp.asarray(info["deck_velocity_history"].mean(0)),
                                                  config.reward.deck_tracking_sigma)))
         return np.mean(total[-5 * 88:])           # the last 5 cycles of 20 ms steps
 

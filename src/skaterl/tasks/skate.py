@@ -33,7 +33,8 @@ def _skate_terms() -> dict[str, RewardTerm]:
         # (choice) as the walking velocity term r1 it mirrors; skateboarding r1
         # (choice) of the deck's velocity averaged over a push cycle (`Skate.track`)
         "deck_linvel_tracking": RewardTerm(R.linvel_tracking, 3.0, lambda s: (
-            s.info["command"][:2], s.info["deck_velocity_mean"], s.reward.deck_tracking_sigma)),
+            s.info["command"][:2], s.info["deck_velocity_history"].mean(axis=0),
+            s.reward.deck_tracking_sigma)),
         # (choice) as the walking yaw-rate term r2; skateboarding r2
         "deck_yaw_rate_tracking": RewardTerm(R.yaw_rate_tracking, 3.0, lambda s: (
             s.info["command"][2], s.readings.task["deck_angvel"][2],
@@ -123,7 +124,7 @@ class Skate(Task):
         # left foot is in the air (`tasks.reference.weight_shift`). Without it r2's swing kept
         # its pelvis at 0.73–0.78 of the way from the left sole to the right one, the deck
         # rolled 2–3° towards the left foot and the left foot came down mid-swing carrying
-        # 340–640 N (docs/reward_audit.md, "The weight shift").
+        # 340–640 N (docs/reward_audit.md, "Where the weight is").
         config.gait.weight_shift = 0.04        # m
         config.command.lin_vel_x = (0.15, 1.05)   # m/s (skate paper: [0, 1]; ours covers the
                                                   # 0.2–1.0 m/s eval grid with a margin)
@@ -152,12 +153,12 @@ class Skate(Task):
         # costs 18 % of the deck terms (Barkour's 0.25 costs 4 %); the CoM terms r1/r2 keep 0.25,
         # so a robot standing still at a 1 m/s command still feels a gradient.
         # (choice) The deck term scores the deck's velocity averaged over the last 1.75 s, one
-        # push cycle, not the instantaneous one. Against a
-        # narrow kernel an error beyond √(σ/2) = 0.16 m/s pays more for a speed that swings
-        # than for a steady one with the same mean, and r2 did just that: its deck went from
-        # 0.03 to 0.60 m/s and back every cycle at a 0.6 m/s command (the rider's CoM 0.14 to
-        # 0.42), reaching the commanded speed only at the end of each push
-        # (docs/reward_audit.md, "The deck's speed swings"). 0: instantaneous.
+        # push cycle, not the instantaneous one. Against a narrow kernel an error beyond
+        # √(σ/2) = 0.16 m/s pays more for a speed that swings than for a steady one with the
+        # same mean, and r2 did just that: its deck went from 0.03 to 0.60 m/s and back every
+        # cycle at a 0.6 m/s command (the rider's CoM 0.14 to 0.42), reaching the commanded
+        # speed only at the end of each push (docs/reward_audit.md, "The deck's speed
+        # swings"). 0 s: instantaneous.
         config.reward.deck_tracking_average_s = 1.75
         config.reward.contact_full_force_share = 0.15   # (choice) a pushing left foot carries
         # 10–30 % of the weight (the rider stays on the deck); Singh's m·g/2 scored a real push < 0
@@ -193,11 +194,16 @@ class Skate(Task):
         if self.push_window not in reference.WINDOWS:
             task_config.fail("gait.push_window", self.push_window,
                              f"choose one of {', '.join(reference.WINDOWS)}")
+        stance = scenes.balanced_stance(self.scene)
+        half_gap = (stance.left_sole_xy[1] - stance.right_sole_xy[1]) / 2
+        if not 0 <= config.gait.weight_shift <= half_gap:
+            task_config.fail("gait.weight_shift", config.gait.weight_shift,
+                             f"must be in [0, {half_gap:.2f}] m (0: the pelvis between the "
+                             f"soles, {half_gap:.2f}: over the deck foot)")
         self.reference = None
         if self.reference_name == "push":
             g = config.gait
-            self.reference = reference.Reference.push(scenes.balanced_stance(self.scene),
-                                                      g.double_support, g.single_support,
+            self.reference = reference.Reference.push(stance, g.double_support, g.single_support,
                                                       self.push_window, g.weight_shift)
 
     @classmethod
@@ -244,23 +250,23 @@ class Skate(Task):
         low, high = self.config.heading.target_offset
         return {"off_deck_steps": jnp.zeros((), jnp.int32), "on_deck": jnp.ones((), bool),
                 "heading_target": jax.random.uniform(rng, minval=low, maxval=high),
-                **self.episode_state(jnp, deck_only=True)}
+                **self.deck_history_start(jnp)}
 
-    def episode_state(self, xp=np, deck_only=False):
-        deck = {"deck_velocity_history": xp.zeros((self.deck_tracking_window, 2)),
-                "deck_velocity_mean": xp.zeros(2)}
-        if deck_only:
-            return deck
+    def episode_state(self, xp=np):
         return {"off_deck_steps": xp.zeros((), xp.int32), "on_deck": xp.ones((), bool),
-                "heading_target": xp.zeros(()), **deck}
+                "heading_target": xp.zeros(())}
+
+    def deck_history_start(self, xp) -> dict:
+        """The deck term's velocity window at an episode's start: standing still."""
+        return {"deck_velocity_history": xp.zeros((self.deck_tracking_window, 2))}
 
     def track(self, r, info, xp):
-        """The deck's xy velocity in the heading frame, averaged over the last
-        `reward.deck_tracking_average_s` (a window of whole control steps; the steps before an
-        episode's first count as standing still); 0 s: this step's."""
+        """The deck's xy velocity in the heading frame, this step's first, over the last
+        `reward.deck_tracking_average_s` (a window of whole control steps; the deck term scores
+        its mean)."""
         velocity = to_heading(r.task["deck_linvel"], r.yaw, xp)[:2]
         history = xp.concatenate([velocity[None], info["deck_velocity_history"][:-1]])
-        return {"deck_velocity_history": history, "deck_velocity_mean": history.mean(axis=0)}
+        return {"deck_velocity_history": history}
 
     @property
     def deck_tracking_window(self) -> int:
