@@ -40,6 +40,7 @@ def test_smoke_preset_trains_end_to_end_and_fills_the_run_folder(smoke_run):
     iterations = [r for r in lines if "loss/total_loss" in r]
     assert [r["iteration"] for r in iterations] == [1, 2, 3, 4]
     assert all(np.isfinite(r["loss/total_loss"]) for r in iterations)
+    assert all(r["loss/entropy_cost"] == pytest.approx(1e-2) for r in iterations)
     evals = [r for r in lines if "eval/episode_reward" in r]
     assert [r["iteration"] for r in evals] == [2, 4]
     assert any((run / "tb").iterdir())
@@ -277,6 +278,30 @@ def test_the_skate_discount_horizon_outlasts_the_swing(preset):
     config = train.make_config("skate", preset)
     horizon_s = config.env.ctrl_dt / (1.0 - config.ppo.discounting)
     assert horizon_s > config.env.gait.single_support + config.env.gait.double_support
+
+
+def test_the_entropy_weight_decays_over_its_steps_and_a_run_saved_before_keeps_its_own():
+    from skaterl.train import config as train_config
+    from skaterl.train import ppo as ppo_lib
+    cpu = train.make_config("skate", "cpu").ppo
+    start, end = cpu.entropy_decay_env_steps
+    weights = [float(ppo_lib.entropy_cost(cpu, steps)) for steps in
+               (0, start, (start + end) // 2, end, 2 * end)]
+    assert weights == pytest.approx([cpu.entropy_cost, cpu.entropy_cost,
+                                     (cpu.entropy_cost + cpu.entropy_cost_end) / 2,
+                                     cpu.entropy_cost_end, cpu.entropy_cost_end])
+    assert cpu.entropy_cost_end < cpu.entropy_cost
+    paper = train.make_config("skate", "paper").ppo
+    assert float(ppo_lib.entropy_cost(paper, 10 ** 8)) == pytest.approx(paper.entropy_cost)
+    saved = json.loads(json.dumps(train.make_config("skate", "cpu").to_dict()))
+    saved["ppo"]["entropy_cost"] = 0.005
+    del saved["ppo"]["entropy_cost_end"], saved["ppo"]["entropy_decay_env_steps"]
+    old = train_config.from_dict(saved).ppo
+    assert float(ppo_lib.entropy_cost(old, 10 ** 8)) == pytest.approx(0.005)
+    config = train.make_config("skate", "cpu")
+    train.apply_override(config, "ppo.entropy_decay_env_steps=(2, 1)")
+    with pytest.raises(ValueError, match="entropy_decay_env_steps"):
+        train_config.validate(config)
 
 
 def test_a_run_saved_before_the_curriculum_and_reference_resumes_without_them():

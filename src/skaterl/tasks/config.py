@@ -170,6 +170,7 @@ PREDATED = {
     "reward.scales.right_foot_placement": 0.0,   # before the term: not scored (its default)
     "gait.weight_shift": 0.0,        # before the weight shift: the pelvis between the feet
     "reward.deck_tracking_average_s": 0.0,   # before the average: the instantaneous deck speed
+    "reward.scales.deck_roll": 0.0,  # before the term: not scored
 }
 
 

@@ -143,6 +143,11 @@ def right_foot_rotation_on_deck(deck_angvel_xy, right_foot_angvel_xy):
     return jnp.sum(jnp.square(deck_angvel_xy - right_foot_angvel_xy))
 
 
+def deck_roll(roll):
+    """φ_deck², rad²: the deck's roll on its trucks (0 level)."""
+    return jnp.square(roll)
+
+
 def foot_air_time(was_in_contact, in_contact, air_steps, dt, threshold, cap):
     """At a touchdown, min(T_air, cap) − threshold (s), else 0 (Playground's feet_air_time):
     a foot that lands after a long swing earns it, one that taps the ground pays it."""

@@ -65,6 +65,12 @@ def _skate_terms() -> dict[str, RewardTerm]:
             frames.in_deck_frame(s.readings.sole_pos[1], s.readings.task["deck_pos"],
                                  s.readings.task["deck_quat"])[:2],
             jnp.asarray(s.task.right_foot_placement))),
+        # (choice) Off by default until measured (r7 fine-tune): r5's falls from 0.6 m/s up
+        # end a slow lean. Over ~10 s the deck's roll creeps from +0.4° to +2–5° (2 s means),
+        # the board turns 5–8° right, and the rider goes over the deck side; no term sees the
+        # lean until the last 2 s.
+        "deck_roll": RewardTerm(R.deck_roll, 0.0, lambda s: (
+            roll_pitch_yaw(s.readings.task["deck_quat"], jnp)[0],)),
         # as the torso-rate term r4
         "right_foot_rotation_on_deck": RewardTerm(R.right_foot_rotation_on_deck, -0.1,
                                                   lambda s: (s.readings.task["deck_angvel"][:2],

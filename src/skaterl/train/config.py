@@ -30,6 +30,10 @@ def _ppo(**changes) -> dict:
         "gae_lambda": 0.95,
         "learning_rate": 3e-4,
         "entropy_cost": 1e-2,
+        # The entropy weight goes linearly from `entropy_cost` to `entropy_cost_end` over these
+        # env steps (`ppo.entropy_cost`); equal weights keep it constant, as Brax does.
+        "entropy_cost_end": 1e-2,
+        "entropy_decay_env_steps": (0, 0),
         "clipping_epsilon": 0.3,        # Brax default
         "vf_coefficient": 0.5,
         "max_grad_norm": 1.0,           # Playground locomotion; 0 turns clipping off
@@ -63,9 +67,14 @@ def make_config(task: str = "skate", preset: str = "cpu") -> ml_collections.Conf
         # 256 worlds: where `mujoco.rollout` on 2 cores reaches its ceiling. Value net 3 × 256 and
         # 2 epochs (Brax's default) keep SGD below a fifth of an iteration on a CPU
         # (`skaterl bench-train`); the policy keeps the paper's 4 × 128.
+        # (choice, skate) Entropy 0.01 → 0.0025 over 20M–34M steps. At 0.01 r2's action std sat
+        # at 0.43–0.44 from 20M steps on (a fifth of the 0.2 rad residual's range is noise on
+        # every joint); its fine-tunes at 0.0025 from 34M steps (r4, r5) rode longer and
+        # followed the clock better (docs/reward_audit.md, "Exploration noise", "r4 and r5").
         ppo = _ppo(num_timesteps=100_000_000, num_envs=256, num_minibatches=8,
                    num_updates_per_batch=2, value_hidden_layer_sizes=(256, 256, 256),
-                   discounting=discounting)
+                   discounting=discounting, entropy_cost_end=2.5e-3,
+                   entropy_decay_env_steps=(20_000_000, 34_000_000))
         run = _run(eval_every=20, num_eval_envs=32, eval_length=500)
     else:                      # a minute: tests and a first look
         backend = "cpu"
@@ -90,6 +99,13 @@ def validate(config) -> None:
                 "num_updates_per_batch"):
         if not (isinstance(p[key], int) and p[key] > 0):
             raise ValueError(f"ppo.{key} = {p[key]!r}: must be a positive integer")
+    if not (p.entropy_cost >= 0 and p.entropy_cost_end >= 0):
+        raise ValueError(f"ppo.entropy_cost = {p.entropy_cost!r}, ppo.entropy_cost_end = "
+                         f"{p.entropy_cost_end!r}: must be ≥ 0")
+    start, end = p.entropy_decay_env_steps
+    if not 0 <= start <= end:
+        raise ValueError(f"ppo.entropy_decay_env_steps = {tuple(p.entropy_decay_env_steps)!r}: "
+                         "must be (start, end) env steps with 0 ≤ start ≤ end")
     for key in ("learning_rate", "discounting", "reward_scaling"):
         if not p[key] > 0:
             raise ValueError(f"ppo.{key} = {p[key]!r}: must be > 0")
@@ -164,6 +180,11 @@ def from_dict(saved: dict) -> ml_collections.ConfigDict:
                 node[key] = value
 
     merge(config, {k: v for k, v in saved.items() if k not in ("versions", "git_commit")}, "")
+    # A run saved before the entropy schedule resumes with its constant entropy weight.
+    saved_ppo = saved.get("ppo", {})
+    if "entropy_cost" in saved_ppo and "entropy_cost_end" not in saved_ppo:
+        config.ppo.entropy_cost_end = float(saved_ppo["entropy_cost"])
+        config.ppo.entropy_decay_env_steps = (0, 0)
     # A run saved before a task key existed resumes as it was trained (e.g. no curriculum).
     for dotted, value in task_config.predated(saved.get("env", {}), config.env.to_dict()).items():
         task_config.set_dotted(config.env, dotted, value)

@@ -90,6 +90,14 @@ def make_networks(observation_size: int, action_size: int, ppo) -> ppo_networks.
         value_hidden_layer_sizes=tuple(ppo.value_hidden_layer_sizes))
 
 
+def entropy_cost(ppo, env_steps):
+    """The entropy bonus's weight after `env_steps`: `ppo.entropy_cost`, then linearly to
+    `ppo.entropy_cost_end` over `ppo.entropy_decay_env_steps` (start, end)."""
+    start, end = ppo.entropy_decay_env_steps
+    done = jnp.clip((env_steps - start) / max(end - start, 1), 0.0, 1.0)
+    return ppo.entropy_cost + (ppo.entropy_cost_end - ppo.entropy_cost) * done
+
+
 def make_optimizer(ppo) -> optax.GradientTransformation:
     adam = optax.adam(ppo.learning_rate)
     if ppo.max_grad_norm > 0:
@@ -184,31 +192,32 @@ class PPO:
         step_metrics = jax.tree.map(jnp.mean, step_metrics)
         return env_state, episodes, data, finished, step_metrics
 
-    def _loss(self, params, normalizer, data, key):
+    def _loss(self, params, normalizer, data, key, entropy):
         p = self.ppo
         return ppo_losses.compute_ppo_loss(
-            params, normalizer, data, key, self.networks, entropy_cost=p.entropy_cost,
+            params, normalizer, data, key, self.networks, entropy_cost=entropy,
             discounting=p.discounting, reward_scaling=p.reward_scaling, gae_lambda=p.gae_lambda,
             clipping_epsilon=p.clipping_epsilon, normalize_advantage=p.normalize_advantage,
             vf_coefficient=p.vf_coefficient)
 
-    def _minibatch(self, normalizer, carry, data):
+    def _minibatch(self, normalizer, entropy, carry, data):
         params, opt_state, key = carry
         key, k_loss = jax.random.split(key)
         (_, metrics), grads = jax.value_and_grad(self._loss, has_aux=True)(
-            params, normalizer, data, k_loss)
+            params, normalizer, data, k_loss, entropy)
         grads = jax.lax.pmean(grads, AXIS)
         updates, opt_state = self.optimizer.update(grads, opt_state, params)
         return (optax.apply_updates(params, updates), opt_state, key), metrics
 
-    def _epoch(self, normalizer, data, carry, _):
+    def _epoch(self, normalizer, entropy, data, carry, _):
         params, opt_state, key = carry
         key, k_perm, k_grad = jax.random.split(key, 3)
         n = self.ppo.num_minibatches
         shuffled = jax.tree.map(
             lambda x: jax.random.permutation(k_perm, x).reshape((n, -1) + x.shape[1:]), data)
         (params, opt_state, _), metrics = jax.lax.scan(
-            functools.partial(self._minibatch, normalizer), (params, opt_state, k_grad), shuffled)
+            functools.partial(self._minibatch, normalizer, entropy), (params, opt_state, k_grad),
+            shuffled)
         return (params, opt_state, key), metrics
 
     def _iteration(self, carry: Carry):
@@ -218,13 +227,15 @@ class PPO:
             train, carry.env_state, carry.episodes, k_collect)
         normalizer = running_statistics.update(train.normalizer, data.observation,
                                                pmap_axis_name=AXIS)
+        entropy = entropy_cost(self.ppo, train.env_steps)
         (params, opt_state, _), loss_metrics = jax.lax.scan(
-            functools.partial(self._epoch, normalizer, data),
+            functools.partial(self._epoch, normalizer, entropy, data),
             (train.params, train.opt_state, k_sgd), None, length=self.ppo.num_updates_per_batch)
         train = TrainState(params=params, normalizer=normalizer, opt_state=opt_state,
                            env_steps=train.env_steps + self.layout.steps_per_iteration)
         finished = jax.lax.psum(finished, AXIS)
         metrics = {f"loss/{k}": jnp.mean(v) for k, v in loss_metrics.items()}
+        metrics["loss/entropy_cost"] = entropy
         metrics.update({f"train/{k}": v for k, v in step_metrics.items()})
         metrics = jax.lax.pmean(metrics, AXIS)
         count = jnp.maximum(finished["episodes"], 1)
