@@ -133,6 +133,20 @@ def test_a_shove_sideways_knocks_the_skater_over_and_ends_the_episode(skate):
     assert state.metrics["reward/early_termination"] < 0
 
 
+def test_the_deck_roll_term_charges_the_decks_roll_on_its_trucks_squared():
+    """A sideways shove rolls the deck; the term pays scale · φ_deck² · dt at every step."""
+    config = _quiet("skate", reference="none")
+    config.reward.scales.deck_roll = -100.0
+    env = tasks.make("skate", config)
+    shove = lambda s: s.replace(pipeline_state=env.physics.add_qvel(   # noqa: E731
+        s.pipeline_state, jnp.zeros(env.model.nv).at[1].set(0.8)))
+    _, history = _run(env, jax.jit(env.reset), jax.jit(env.step), seconds=1.0, before=shove)
+    roll = np.array([m["deck_roll"] for _, _, m in history])
+    paid = np.array([m["reward/deck_roll"] for _, _, m in history])
+    assert np.max(np.abs(roll)) > 0.01
+    np.testing.assert_allclose(paid, -100.0 * roll ** 2 * env.dt, rtol=1e-4, atol=1e-9)
+
+
 def test_lifting_the_right_foot_off_the_deck_ends_the_episode_after_max_off_time(skate):
     env, reset, step = skate
     right_knee = 9                              # leg_right_4 in PAL order; +1 bends it
