@@ -119,6 +119,22 @@ def _parity_setup():
     return shipped, config
 
 
+def test_the_shipped_skater_stays_up_pushes_on_the_clock_and_rolls_the_board():
+    """Four fixed-seed 8 s episodes a speed (the README's table has 64 of 20 s): the rider
+    stays up, its left foot follows the clock with most of each swing in the air, and the board
+    rolls: at the command at 0.2 m/s; at 0.6 m/s still well short of it (0.29 m/s over 64
+    episodes, docs/skate-cpu/metrics.json)."""
+    shipped = policy.load(None)
+    assert shipped.meta["provenance"]["run"] == "skate-r7"
+    rows = evaluate.evaluate(shipped, speeds=(0.2, 0.6), episodes=4, seconds=8.0)["rows"]
+    for row in rows.values():
+        assert row["survival_rate"] == 1.0
+        assert row["clock_agreement"] >= 0.75 and row["air_time_per_swing_s"] >= 0.5
+        assert row["right_foot_on_deck"] >= 0.98
+    assert abs(rows["0.20"]["mean_deck_speed_mps"] - 0.2) <= 0.15
+    assert rows["0.60"]["mean_deck_speed_mps"] >= 0.2
+
+
 def test_deploy_runner_builds_the_tasks_observation_clock_and_metrics_over_5s():
     """5 s of the JAX skate task, 2.5 s under the shipped policy, then toppled by a fixed action;
     after every control step the deploy runner is given the same physics state and builds its
@@ -133,7 +149,7 @@ def test_deploy_runner_builds_the_tasks_observation_clock_and_metrics_over_5s():
                             episode={"heading_target": 0.1})
     parts = env.task.observation_parts()
     worst = {group: 0.0 for group in PARITY_TOLERANCE}
-    worst_metric, on_deck_seen = {}, set()
+    worst_metric, on_deck_seen, yaw_commands = {}, set(), []
     steps = int(round(5.0 / env.dt))
     for k in range(steps + 1):
         obs, start = np.asarray(state.obs), 0
@@ -153,6 +169,7 @@ def test_deploy_runner_builds_the_tasks_observation_clock_and_metrics_over_5s():
         runner.data.sensordata[:] = np.asarray(m.sensordata)
         record = runner.update(np.asarray(action, np.float64))
         on_deck_seen.add(record["right_foot_on_deck"])
+        yaw_commands.append(float(runner.info["command"][2]))
         for name in record:
             if name in state.metrics:
                 want = float(state.metrics[name])
@@ -167,7 +184,7 @@ def test_deploy_runner_builds_the_tasks_observation_clock_and_metrics_over_5s():
     assert on_deck_seen == {0.0, 1.0}                # it stood on the deck, then fell off
     np.testing.assert_allclose(runner.info["command"], np.asarray(state.info["command"]),
                                atol=1e-6)             # steered to the heading alike
-    assert abs(runner.info["command"][2]) > 0.01
+    assert max(abs(c) for c in yaw_commands) > 0.05   # towards the 0.1 rad target
 
 
 def test_eval_on_slippery_ground_moves_the_deck_differently(smoke_policy):

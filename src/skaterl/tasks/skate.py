@@ -65,11 +65,14 @@ def _skate_terms() -> dict[str, RewardTerm]:
             frames.in_deck_frame(s.readings.sole_pos[1], s.readings.task["deck_pos"],
                                  s.readings.task["deck_quat"])[:2],
             jnp.asarray(s.task.right_foot_placement))),
-        # (choice) Off by default until measured (r7 fine-tune): r5's falls from 0.6 m/s up
-        # end a slow lean. Over ~10 s the deck's roll creeps from +0.4° to +2–5° (2 s means),
-        # the board turns 5–8° right, and the rider goes over the deck side; no term sees the
-        # lean until the last 2 s.
-        "deck_roll": RewardTerm(R.deck_roll, 0.0, lambda s: (
+        # (choice) r5's falls from 0.6 m/s up ended a slow lean: over ~10 s the deck's roll
+        # crept from +0.4° to +2–5° (2 s means), the board turned 5–8° right and the rider
+        # went over the deck side, a fall no term saw until its last 2 s. At −100 (3° costs
+        # 4 % of a step's reward) the r7 fine-tune of r5 survives 83–92 % of 20 s episodes at
+        # 0.2–1.0 m/s and drifts 5–12°/10 m, against r6 (r5 trained as long without it):
+        # 19–82 % mean survival over its checkpoints, 6–40°/10 m (docs/reward_audit.md, "r6
+        # and r7").
+        "deck_roll": RewardTerm(R.deck_roll, -100.0, lambda s: (
             roll_pitch_yaw(s.readings.task["deck_quat"], jnp)[0],)),
         # as the torso-rate term r4
         "right_foot_rotation_on_deck": RewardTerm(R.right_foot_rotation_on_deck, -0.1,
