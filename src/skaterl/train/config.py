@@ -31,7 +31,7 @@ def _ppo(**changes) -> dict:
         "learning_rate": 3e-4,
         "entropy_cost": 1e-2,
         # The entropy weight goes linearly from `entropy_cost` to `entropy_cost_end` over these
-        # env steps (`ppo.entropy_cost`); equal weights keep it constant, as Brax does.
+        # env steps (`train.ppo.entropy_cost`); equal weights keep it constant, as Brax does.
         "entropy_cost_end": 1e-2,
         "entropy_decay_env_steps": (0, 0),
         "clipping_epsilon": 0.3,        # Brax default
@@ -67,10 +67,11 @@ def make_config(task: str = "skate", preset: str = "cpu") -> ml_collections.Conf
         # 256 worlds: where `mujoco.rollout` on 2 cores reaches its ceiling. Value net 3 × 256 and
         # 2 epochs (Brax's default) keep SGD below a fifth of an iteration on a CPU
         # (`skaterl bench-train`); the policy keeps the paper's 4 × 128.
-        # (choice, skate) Entropy 0.01 → 0.0025 over 20M–34M steps. At 0.01 r2's action std sat
-        # at 0.43–0.44 from 20M steps on (a fifth of the 0.2 rad residual's range is noise on
-        # every joint); its fine-tunes at 0.0025 from 34M steps (r4, r5) rode longer and
-        # followed the clock better (docs/reward_audit.md, "Exploration noise", "r4 and r5").
+        # (choice, measured on skate) Entropy 0.01 → 0.0025 over 20M–34M steps. At 0.01 r2's
+        # action std sat at 0.43–0.44 from 20M steps on (0.09 rad of noise on every joint,
+        # against the 0.2 rad residual); its fine-tunes at 0.0025 from 34M steps (r4, r5, r7)
+        # rode longer and followed the clock better (docs/reward_audit.md, "Exploration noise",
+        # "r4 and r5", "r6 and r7").
         ppo = _ppo(num_timesteps=100_000_000, num_envs=256, num_minibatches=8,
                    num_updates_per_batch=2, value_hidden_layer_sizes=(256, 256, 256),
                    discounting=discounting, entropy_cost_end=2.5e-3,
