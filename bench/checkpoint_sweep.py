@@ -1,0 +1,91 @@
+"""Eval every checkpoint of one or more runs on the same worlds: survival, deck speed, clock
+agreement and heading drift per commanded speed (nominal physics, the deterministic policy).
+
+    python bench/checkpoint_sweep.py runs/skate-r7 [runs/skate-r6 ...] [--episodes 16]
+
+A run's deterministic policy can change a lot from one checkpoint to the next (r6's survival at
+0.4 m/s went 0.81 → 0.00 → 0.94 within 4M steps, docs/reward_audit.md, "r6 and r7"), so a run
+is judged over several checkpoints and a policy to ship is picked from them. A run folder keeps
+its last `run.keep_checkpoints`; copy older ones aside while it trains to sweep more. The
+rollout is compiled once, with the policy's weights as its arguments.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from skaterl import sim, tasks
+from skaterl.deploy import policy as policies
+from skaterl.eval import evaluate
+from skaterl.tasks import metrics
+from skaterl.train import checkpoint as ckpt
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("runs", type=Path, nargs="+", help="run folders (same task and layout)")
+    parser.add_argument("--speeds", type=float, nargs="+", default=[0.2, 0.4, 0.6, 0.8, 1.0])
+    parser.add_argument("--episodes", type=int, default=16, help="per speed")
+    parser.add_argument("--seconds", type=float, default=20.0)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    template = policies.load(args.runs[0])       # the task config every checkpoint runs on
+    config = evaluate.eval_config(template, args.seconds, {})
+    speeds = np.asarray(args.speeds, np.float32)
+    n = len(speeds) * args.episodes
+    env = tasks.make(template.meta["task"], config, backend="cpu",
+                     **sim.batch_options("cpu", n))
+    command = jnp.zeros((n, 3)).at[:, 0].set(jnp.repeat(jnp.asarray(speeds), args.episodes))
+
+    @jax.jit
+    def rollout(kernels, biases, obs_mean, obs_std, key):
+        pol = dataclasses.replace(template, kernels=kernels, biases=biases, obs_mean=obs_mean,
+                                  obs_std=obs_std)
+        act = jax.vmap(lambda obs: pol.act(obs, jnp))
+        state = jax.vmap(env.reset)(jax.random.split(key, n), command)
+
+        def step(state, _):
+            state = jax.vmap(env.step)(state, act(state.obs))
+            return state, state.metrics
+
+        return jax.lax.scan(step, state, None, length=config.episode_length)[1]
+
+    print("| run | iteration | survival at " + " / ".join(f"{s:.1f}" for s in speeds)
+          + " m/s | mean | deck m/s | clock agreement | drift °/10 m |")
+    print("|---|---|---|---|---|---|---|")
+    for run in args.runs:
+        for folder in sorted((run / "checkpoints").iterdir()):
+            if not folder.is_dir() or folder.name.startswith("."):
+                continue
+            kernels, biases, obs_mean, obs_std, _ = ckpt.read_policy(folder)
+            records = jax.device_get(rollout(
+                [jnp.asarray(k) for k in kernels], [jnp.asarray(b) for b in biases],
+                jnp.asarray(obs_mean), jnp.asarray(obs_std), jax.random.PRNGKey(args.seed)))
+            records = {k: np.asarray(v).T for k, v in records.items()}   # (worlds, steps)
+            alive, terminated = metrics.alive_mask(records["terminated"])
+            rows = []
+            for i in range(len(speeds)):
+                sl = slice(i * args.episodes, (i + 1) * args.episodes)
+                rows.append(env.task.episode_metrics({k: v[sl] for k, v in records.items()},
+                                                     alive[sl], terminated[sl], env.dt))
+
+            def span(key, fmt):
+                values = [r[key] for r in rows]
+                return f"{fmt.format(min(values))}–{fmt.format(max(values))}"
+
+            survival = [r["survival_rate"] for r in rows]
+            print(f"| {run.name} | {int(folder.name)} | "
+                  + " / ".join(f"{s:.2f}" for s in survival) + f" | {np.mean(survival):.2f} | "
+                  + span("mean_deck_speed_mps", "{:.2f}") + " | "
+                  + span("clock_agreement", "{:.2f}") + " | "
+                  + span("heading_drift_deg_per_10m", "{:.0f}") + " |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
