@@ -302,6 +302,9 @@ def test_the_entropy_weight_decays_over_its_steps_and_a_run_saved_before_keeps_i
     train.apply_override(config, "ppo.entropy_decay_env_steps=(2, 1)")
     with pytest.raises(ValueError, match="entropy_decay_env_steps"):
         train_config.validate(config)
+    train.apply_override(config, "ppo.entropy_decay_env_steps=(1, 2, 3)")
+    with pytest.raises(ValueError, match=r"entropy_decay_env_steps = \(1, 2, 3\): must be"):
+        train_config.validate(config)
 
 
 def test_a_run_saved_before_the_curriculum_and_reference_resumes_without_them():

@@ -103,7 +103,11 @@ def validate(config) -> None:
     if not (p.entropy_cost >= 0 and p.entropy_cost_end >= 0):
         raise ValueError(f"ppo.entropy_cost = {p.entropy_cost!r}, ppo.entropy_cost_end = "
                          f"{p.entropy_cost_end!r}: must be ≥ 0")
-    start, end = p.entropy_decay_env_steps
+    steps = tuple(p.entropy_decay_env_steps)
+    if len(steps) != 2 or not all(isinstance(x, int) for x in steps):
+        raise ValueError(f"ppo.entropy_decay_env_steps = {steps!r}: must be (start, end), two "
+                         "whole numbers of env steps")
+    start, end = steps
     if not 0 <= start <= end:
         raise ValueError(f"ppo.entropy_decay_env_steps = {tuple(p.entropy_decay_env_steps)!r}: "
                          "must be (start, end) env steps with 0 ≤ start ≤ end")
