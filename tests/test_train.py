@@ -125,6 +125,15 @@ def test_overrides_parse_numbers_tuples_and_booleans():
         train.make_config("skate", "huge")
 
 
+def test_a_run_names_the_commit_it_trains_from_even_from_a_copy_of_the_source(monkeypatch):
+    from skaterl.train import run
+    monkeypatch.delenv("SKATERL_GIT_COMMIT", raising=False)
+    head = run.git_commit()
+    assert len(head) == 40 or head == ""        # a clone, or an unpacked source archive
+    monkeypatch.setenv("SKATERL_GIT_COMMIT", "f3dabdb")
+    assert run.git_commit() == "f3dabdb"
+
+
 def test_smoke_preset_trains_on_mjx(tmp_path):
     config = _smoke(tmp_path, "mjx", backend="mjx", **{"ppo.num_timesteps": 80})
     result = train.train(config, progress=False)
