@@ -121,15 +121,17 @@ def _parity_setup():
 
 def test_the_shipped_skater_stays_up_pushes_on_the_clock_and_rolls_the_board():
     """Four fixed-seed 8 s episodes a speed (the README's table has 64 of 20 s): the rider
-    stays up, its left foot follows the clock with most of each swing in the air, and the board
-    rolls: at the command at 0.2 m/s; at 0.6 m/s still well short of it (0.29 m/s over 64
+    stays up, its left foot follows the clock with about half of each swing in the air, and the
+    board rolls: at the command at 0.2 m/s; at 0.6 m/s still well short of it (0.31 m/s over 64
     episodes, docs/skate-cpu/metrics.json)."""
     shipped = policy.load(None)
-    assert shipped.meta["provenance"]["run"] == "skate-r7"
+    assert shipped.meta["provenance"]["run"] == "skate-r10"
     rows = evaluate.evaluate(shipped, speeds=(0.2, 0.6), episodes=4, seconds=8.0)["rows"]
     for row in rows.values():
         assert row["survival_rate"] == 1.0
-        assert row["clock_agreement"] >= 0.75 and row["air_time_per_swing_s"] >= 0.5
+        assert row["clock_agreement"] >= 0.72 and row["air_time_per_swing_s"] >= 0.45
+        # the tapper it replaced touched down 3.5–5.2 times a cycle; this one 2.1–2.7
+        assert row["pushes_per_cycle"] <= 3.0
         assert row["right_foot_on_deck"] >= 0.98
     assert abs(rows["0.20"]["mean_deck_speed_mps"] - 0.2) <= 0.15
     assert rows["0.60"]["mean_deck_speed_mps"] >= 0.2

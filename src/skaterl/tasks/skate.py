@@ -69,9 +69,9 @@ def _skate_terms() -> dict[str, RewardTerm]:
         # crept from +0.4° to +2–5° (2 s means), the board turned 5–8° right and the rider
         # went over the deck side, a fall no term saw until its last 2 s. At −100 (3° costs
         # 4 % of a step's reward) the r7 fine-tune of r5 held 0.78–0.90 mean survival over its
-        # last checkpoints and 2–8°/10 m of drift from 0.4 m/s up (its iteration 1438, shipped:
-        # 83–92 % of 20 s episodes at 0.2–1.0 m/s); r6, r5 trained as long without it, held
-        # 0.19–0.82 and 4–40°/10 m (docs/reward_audit.md, "r6 and r7").
+        # last checkpoints and 2–8°/10 m of drift from 0.4 m/s up (its iteration 1438: 83–92 %
+        # of 20 s episodes at 0.2–1.0 m/s; the shipped r10 descends from it); r6, r5 trained as
+        # long without it, held 0.19–0.82 and 4–40°/10 m (docs/reward_audit.md, "r6 and r7").
         "deck_roll": RewardTerm(R.deck_roll, -100.0, lambda s: (
             roll_pitch_yaw(s.readings.task["deck_quat"], jnp)[0],)),
         # as the torso-rate term r4
