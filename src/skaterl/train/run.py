@@ -49,8 +49,8 @@ def versions() -> dict[str, str]:
 def git_commit() -> str:
     """The commit the code runs from; `SKATERL_GIT_COMMIT` names it for a copy of `src/` outside
     the repository (a run trained from a snapshot, so that edits made meanwhile leave it be)."""
-    if os.environ.get("SKATERL_GIT_COMMIT"):
-        return os.environ["SKATERL_GIT_COMMIT"]
+    if named := os.environ.get("SKATERL_GIT_COMMIT"):
+        return named
     try:
         return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
                               cwd=Path(__file__).parent, timeout=5).stdout.strip()
