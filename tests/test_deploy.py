@@ -16,6 +16,7 @@ from skaterl.cli import main as cli_main
 from skaterl.deploy import export, policy, sim2sim
 from skaterl.eval import evaluate
 from skaterl.tasks import config as task_config
+from skaterl.tasks import gait, metrics
 from skaterl.train import ppo as ppo_lib
 from skaterl.train.run import load_run_config
 
@@ -187,6 +188,24 @@ def test_deploy_runner_builds_the_tasks_observation_clock_and_metrics_over_5s():
     np.testing.assert_allclose(runner.info["command"], np.asarray(state.info["command"]),
                                atol=1e-6)             # steered to the heading alike
     assert max(abs(c) for c in yaw_commands) > 0.05   # towards the 0.1 rad target
+
+
+def test_the_training_logs_air_per_swing_is_the_evals_air_time_per_swing():
+    """The training log's `left_air_per_swing_s` (a per-step metric, averaged over steps) and
+    the eval's air time per swing (`tasks.metrics`, swing by swing) agree on the same steps:
+    two cycles of a foot that taps 40 ms down, 60 ms up in its swings and stands outside them."""
+    runner = sim2sim.Runner(policy.load(None), sim_dt=0.005, command=(0.5, 0.0, 0.0))
+    task, r = runner.task, runner.readings()
+    steps = int(round(2 * task.schedule.period / task.dt))   # two whole cycles
+    phase = (np.arange(steps) + 0.5) * task.dt / task.schedule.period % 1.0
+    swing = np.array([gait.swing_indicator(task.schedule, "left", p, np) for p in phase])
+    contact = np.where(swing > 0, np.arange(steps) % 5 < 2, True)
+    logged = [task.step_metrics(r, runner.info, np.array([c, True]), np.array([s, -1.0]), np)
+              ["left_air_per_swing_s"] for c, s in zip(contact, swing)]
+    air, _ = metrics.air_time_per_swing(contact[None].astype(float), swing[None],
+                                        np.ones((1, steps)), task.dt)
+    assert 0.5 < air[0] < 0.7                    # 3 of every 5 swing steps in the air
+    np.testing.assert_allclose(np.mean(logged), air[0], rtol=1e-6)
 
 
 def test_eval_on_slippery_ground_moves_the_deck_differently(smoke_policy):

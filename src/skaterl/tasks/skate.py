@@ -104,7 +104,8 @@ class Skate(Task):
     # the rider lifted its left foot early, leaned over the board and fell at the end of each
     # swing (docs/reward_audit.md, "Discount").
     discounting = 0.99
-    key_metrics = ("deck_speed_error", "right_foot_on_deck", "left_clock_agreement")
+    key_metrics = ("deck_speed_error", "right_foot_on_deck", "left_clock_agreement",
+                   "left_air_per_swing_s")
     table_columns = ("survival_rate", "speed_error_mps", "mean_deck_speed_mps",
                      "deck_speed_p5_p95_mps", "right_foot_on_deck", "clock_agreement",
                      "pushes_per_cycle", "air_time_per_swing_s", "longest_air_per_swing_s",

@@ -344,6 +344,10 @@ class Task:
                 "right_foot_contact": in_contact[1].astype(f32),
                 "left_swing": swing[0],
                 "left_clock_agreement": (in_contact[0] == (swing[0] < 0)).astype(f32),
+                # the left foot up inside its swing, × the period: its mean over steps is the
+                # air time per swing (s), one swing a cycle
+                "left_air_per_swing_s": ((~in_contact[0]) & (swing[0] > 0)).astype(f32)
+                * self.schedule.period,
                 "torque_rms": xp.sqrt(xp.mean(xp.square(r.actuator_force))),
                 "mech_power": xp.sum(xp.abs(r.actuator_force * r.joint_vel)),
                 "base_x": r.base_pos[0], "base_y": r.base_pos[1],
