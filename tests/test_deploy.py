@@ -208,6 +208,19 @@ def test_the_training_logs_air_per_swing_is_the_evals_air_time_per_swing():
     np.testing.assert_allclose(np.mean(logged), air[0], rtol=1e-6)
 
 
+def test_eval_on_stiff_trucks_scales_their_stiffness_and_damping_and_keeps_the_whole_swing():
+    """`--stiff-trucks 4`: the training curriculum's stiff start, held for the whole episode
+    (the damping with the stiffness, which a stiffness-only scale leaves behind)."""
+    env, _, records, _, _ = evaluate.run_batch(policy.load(None), (0.4,), 1, 0.04,
+                                               {"stiff_trucks": 4.0})
+    assert np.all(records["curriculum"] == 0.0) and np.all(records["swing_scale"] == 1.0)
+    index, params = env._randomize_index, jax.jit(env.reset)(jax.random.PRNGKey(0)).info["params"]
+    np.testing.assert_allclose(np.asarray(params["jnt_stiffness"])[index.truck_joints],
+                               4.0 * env.model.jnt_stiffness[index.truck_joints], rtol=1e-6)
+    np.testing.assert_allclose(np.asarray(params["dof_damping"])[index.truck_dofs],
+                               4.0 * env.model.dof_damping[index.truck_dofs], rtol=1e-6)
+
+
 def test_eval_on_slippery_ground_moves_the_deck_differently(smoke_policy):
     traces = {}
     for mu in (0.6, 1.0):

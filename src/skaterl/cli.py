@@ -291,6 +291,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--grip", type=POSITIVE, default=None, help="grip-tape μ")
     p.add_argument("--board-mass", type=FACTOR, default=None, help="× board mass")
     p.add_argument("--truck-stiffness", type=FACTOR, default=None, help="× truck stiffness")
+    p.add_argument("--stiff-trucks", type=FACTOR, default=None,
+                   help="× truck stiffness and damping (the training curriculum's stiff start)")
     p.add_argument("--shove", type=_number(float, 0, unit=" m/s"), default=None,
                    help="m/s shoves every 5–10 s")
     p.add_argument("--out", default=None, help="default: RUN/eval or out/eval")

@@ -3,8 +3,10 @@
 Worlds run the task's jitted step on a physics backend with the policy's deterministic action;
 each world keeps its speed for the whole episode (no resampling) and counts until its first
 termination. Randomisation, noise and shoves are off unless a condition turns one on:
-`friction` (ground μ), `grip` (grip-tape μ), `board_mass` and `truck_stiffness` (scales), and
-`shove` (m/s, every 5–10 s). Writes eval/metrics.json and the plots.
+`friction` (ground μ), `grip` (grip-tape μ), `board_mass` and `truck_stiffness` (scales, as
+training's domain randomisation draws them), `stiff_trucks` (a factor on the trucks' stiffness
+and damping, as the training curriculum's stiff start) and `shove` (m/s, every 5–10 s). Writes
+eval/metrics.json and the plots.
 """
 
 from __future__ import annotations
@@ -48,6 +50,11 @@ def eval_config(policy: Policy, seconds: float, conditions: dict) -> ml_collecti
         if name in conditions:
             dr[name].enabled = True
             dr[name].scale = (conditions[name], conditions[name])
+    if "stiff_trucks" in conditions:
+        # The curriculum's truck factor, held: progress stays 0 (`run_batch` turns the
+        # curriculum on), the swing stays whole.
+        config.curriculum.update(truck_stiffness_start=conditions["stiff_trucks"],
+                                 swing_start=1.0, env_steps=(1e15, 1e15))
     if "shove" in conditions:
         config.shoves.enabled = True
         config.shoves.speed = (conditions["shove"], conditions["shove"])
@@ -61,7 +68,9 @@ def run_batch(policy: Policy, speeds, episodes: int, seconds: float, conditions=
     config = eval_config(policy, seconds, conditions or {})
     speeds = np.asarray(speeds, np.float32)
     n = len(speeds) * episodes
-    env = tasks.make(policy.meta["task"], config, backend=backend, **sim.batch_options(backend, n))
+    curriculum = {"curriculum_worlds": 1} if "stiff_trucks" in (conditions or {}) else {}
+    env = tasks.make(policy.meta["task"], config, backend=backend, **curriculum,
+                     **sim.batch_options(backend, n))
     if env.observation_size != policy.observation_size:
         raise ValueError(f"policy expects {policy.observation_size} observations, task "
                          f"{env.name} gives {env.observation_size}")
