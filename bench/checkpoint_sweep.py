@@ -1,7 +1,9 @@
 """Eval every checkpoint of one or more runs on the same worlds: survival, deck speed, clock
-agreement and heading drift per commanded speed (nominal physics, the deterministic policy).
+agreement, touchdowns, air time and heading drift per commanded speed (nominal physics, or the
+trucks of the curriculum's stiff start; the deterministic policy).
 
     python bench/checkpoint_sweep.py runs/skate-r7 [runs/skate-r6 ...] [--episodes 16]
+        [--stiff-trucks 4]
 
 A run's deterministic policy can change a lot from one checkpoint to the next (r6's survival at
 0.4 m/s went 0.81 → 0.00 → 0.94 within 4M steps, docs/reward_audit.md, "r6 and r7"), so a run
@@ -20,7 +22,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from skaterl import sim, tasks
 from skaterl.deploy import policy as policies
 from skaterl.eval import evaluate
 from skaterl.tasks import metrics
@@ -34,13 +35,15 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=16, help="per speed")
     parser.add_argument("--seconds", type=float, default=20.0)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--stiff-trucks", type=float, default=None,
+                        help="× the trucks' stiffness and damping (skaterl eval --stiff-trucks)")
     args = parser.parse_args()
     template = policies.load(args.runs[0])       # the task config every checkpoint runs on
-    config = evaluate.eval_config(template, args.seconds, {})
+    conditions = {} if args.stiff_trucks is None else {"stiff_trucks": args.stiff_trucks}
+    config = evaluate.eval_config(template, args.seconds, conditions)
     speeds = np.asarray(args.speeds, np.float32)
     n = len(speeds) * args.episodes
-    env = tasks.make(template.meta["task"], config, backend="cpu",
-                     **sim.batch_options("cpu", n))
+    env = evaluate.make_env(template.meta["task"], config, conditions, n)
     command = jnp.zeros((n, 3)).at[:, 0].set(jnp.repeat(jnp.asarray(speeds), args.episodes))
 
     @jax.jit
@@ -57,8 +60,9 @@ def main() -> None:
         return jax.lax.scan(step, state, None, length=config.episode_length)[1]
 
     print("| run | iteration | survival at " + " / ".join(f"{s:.1f}" for s in speeds)
-          + " m/s | mean | deck m/s | clock agreement | drift °/10 m |")
-    print("|---|---|---|---|---|---|---|")
+          + " m/s | mean | deck m/s | clock agreement | touchdowns a cycle | air s a swing "
+          + "| drift °/10 m |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for run in args.runs:
         for folder in sorted((run / "checkpoints").iterdir()):
             if not folder.is_dir() or folder.name.startswith("."):
@@ -84,6 +88,8 @@ def main() -> None:
                   + " / ".join(f"{s:.2f}" for s in survival) + f" | {np.mean(survival):.2f} | "
                   + span("mean_deck_speed_mps", "{:.2f}") + " | "
                   + span("clock_agreement", "{:.2f}") + " | "
+                  + span("pushes_per_cycle", "{:.1f}") + " | "
+                  + span("air_time_per_swing_s", "{:.2f}") + " | "
                   + span("heading_drift_deg_per_10m", "{:.0f}") + " |", flush=True)
 
 

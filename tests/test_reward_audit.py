@@ -11,8 +11,9 @@ from skaterl.tasks import scripted
 PAPER_CLOCK = {"gait_contact_force": 0.02, "gait_swing_speed": 0.2, "left_foot_air_time": 0.0}
 
 
-def _scorer(paper_weights=False):
+def _scorer(paper_weights=False, **reward):
     config = task_config.disable_randomness(tasks.default_config("skate"))
+    config.reward.update(reward)
     if paper_weights:
         config.reward.scales.update(PAPER_CLOCK)
         config.reward.contact_full_force_share = 0.5
@@ -48,3 +49,19 @@ def test_the_papers_clock_weights_hardly_tell_a_push_from_a_tap():
     push = scorer("push", 0.5, 0.5)["reward"]
     tap = scorer("tap", 0.5, 0.5)["reward"]
     assert abs(push - tap) < 0.03 * push
+
+
+def test_a_foot_down_in_its_swing_scores_as_a_still_one_not_by_the_board_rolling_under_it(scorer):
+    """r11 in the swing reads the left foot's speed over the deck; a tap's planted 40 ms read the
+    board's speed there (`over_deck`, before) and were paid as swinging. Now they score −1
+    (`zero`); the push, up for its whole swing, is paid the same either way."""
+    before = _scorer(left_swing_speed_touching="over_deck")
+    for motion, speed in (("tap", 0.5), ("tap", 0.9), ("push", 0.5)):
+        now = scorer(motion, speed, speed)["terms"]["gait_swing_speed"]
+        then = before(motion, speed, speed)["terms"]["gait_swing_speed"]
+        if motion == "tap":
+            assert now < then - 0.004, (speed, now, then)   # ≥ 0.2/s less
+        else:
+            assert now == pytest.approx(then, abs=1e-4)
+    with pytest.raises(ValueError, match="reward.left_swing_speed_touching.*zero, over_deck"):
+        _scorer(left_swing_speed_touching="ground")

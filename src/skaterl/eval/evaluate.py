@@ -61,6 +61,14 @@ def eval_config(policy: Policy, seconds: float, conditions: dict) -> ml_collecti
     return config
 
 
+def make_env(task: str, config, conditions, worlds: int, backend: str = "cpu"):
+    """The eval environment of `eval_config(…, conditions)` for `worlds` worlds in a batch;
+    `stiff_trucks` turns the curriculum on to hold its truck factor."""
+    curriculum = {"curriculum_worlds": 1} if "stiff_trucks" in (conditions or {}) else {}
+    return tasks.make(task, config, backend=backend, **curriculum,
+                      **sim.batch_options(backend, worlds))
+
+
 def run_batch(policy: Policy, speeds, episodes: int, seconds: float, conditions=None,
               backend: str = "cpu", seed: int = 0):
     """Per-step records (worlds, steps) for `episodes` worlds per speed, plus world 0 of each
@@ -68,9 +76,7 @@ def run_batch(policy: Policy, speeds, episodes: int, seconds: float, conditions=
     config = eval_config(policy, seconds, conditions or {})
     speeds = np.asarray(speeds, np.float32)
     n = len(speeds) * episodes
-    curriculum = {"curriculum_worlds": 1} if "stiff_trucks" in (conditions or {}) else {}
-    env = tasks.make(policy.meta["task"], config, backend=backend, **curriculum,
-                     **sim.batch_options(backend, n))
+    env = make_env(policy.meta["task"], config, conditions, n, backend)
     if env.observation_size != policy.observation_size:
         raise ValueError(f"policy expects {policy.observation_size} observations, task "
                          f"{env.name} gives {env.observation_size}")

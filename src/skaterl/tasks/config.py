@@ -171,6 +171,7 @@ PREDATED = {
     "gait.weight_shift": 0.0,        # before the weight shift: the pelvis between the feet
     "reward.deck_tracking_average_s": 0.0,   # before the average: the instantaneous deck speed
     "reward.scales.deck_roll": 0.0,  # before the term: not scored
+    "reward.left_swing_speed_touching": "over_deck",   # before: as while the foot is up
 }
 
 

@@ -96,6 +96,9 @@ WALKING_SCALES = {
 }
 
 
+SWING_SPEED_TOUCHING = ("zero", "over_deck")   # `reward.left_swing_speed_touching`
+
+
 class Skate(Task):
     name = "skate"
     scene = "skate"
@@ -179,6 +182,13 @@ class Skate(Task):
         # (choice) The right foot's stance clock (r11) reads its speed over the deck, the frame
         # it stands in; in the world frame r11 would fight r3 and deck tracking whenever the
         # board moves.
+        config.reward.left_swing_speed_touching = "zero"
+        # (choice) What r11 reads for a left foot that touches down inside its swing: "zero"
+        # (a foot on the ground is not swinging: it scores as a still one, −1), or "over_deck"
+        # (its speed over the deck, as while it is up). Over the deck, a foot planted on the
+        # ground under a rolling board reads the board's speed: r10 collected 82 % of the
+        # swing's r11 pay with the foot down (+1.44/s against +1.75/s up, at 0.4 and 0.8 m/s;
+        # `bench/swing_terms.py`, docs/reward_audit.md, "r11–r13").
         config.heading = {
             # (choice, as legged_gym's heading command) a heading target per episode: the start
             # heading plus a small offset; the yaw-rate command is gain × the heading error,
@@ -249,6 +259,10 @@ class Skate(Task):
         for key in ("gain", "max_yaw_rate"):
             if not c.heading[key] >= 0:
                 task_config.fail(f"heading.{key}", c.heading[key], "must be ≥ 0")
+        if c.reward.left_swing_speed_touching not in SWING_SPEED_TOUCHING:
+            task_config.fail("reward.left_swing_speed_touching",
+                             c.reward.left_swing_speed_touching,
+                             f"choose one of {', '.join(SWING_SPEED_TOUCHING)}")
         if not 0 < c.reward.contact_full_force_share <= 1:
             task_config.fail("reward.contact_full_force_share", c.reward.contact_full_force_share,
                              "must be in (0, 1] of the robot's weight")
@@ -333,11 +347,15 @@ class Skate(Task):
     def foot_speed(self, r, swing, xp=None):
         """The right foot over the deck (it stands there); the left foot over the ground in
         stance (a planted push foot is still; a scuffing one is not) and over the deck in swing
-        (a foot carried along by the board is not swinging)."""
+        (a foot carried along by the board is not swinging), 0 there while it touches down
+        (`reward.left_swing_speed_touching`)."""
         over_ground = super().foot_speed(r, swing, xp)
         xp = xp or frames._jnp()
         over_deck = xp.linalg.norm(r.sole_linvel - r.task["deck_linvel"], axis=-1)
-        left = xp.where(swing[0] > 0, over_deck[0], over_ground[0])
+        swinging = over_deck[0]
+        if self.config.reward.left_swing_speed_touching == "zero":
+            swinging = xp.where(r.foot_force[0] > self.config.contact_force, 0.0, swinging)
+        left = xp.where(swing[0] > 0, swinging, over_ground[0])
         right = (over_deck[1] if self.config.reward.right_foot_speed_relative_to_deck
                  else over_ground[1])
         return xp.stack([left, right])
