@@ -110,3 +110,10 @@ def test_total_scales_by_dt_and_clips_negative_sums_to_zero():
     terms = {"a": jnp.asarray(1.0), "b": jnp.asarray(2.0)}
     assert f(R.total(terms, {"a": 3.0, "b": -1.0}, 0.02)) == pytest.approx(0.02)
     assert f(R.total(terms, {"a": 1.0, "b": -1.0}, 0.02)) == 0.0
+
+
+def test_push_foot_load_charges_only_the_left_feet_share_beyond_the_limit_squared():
+    assert f(R.push_foot_load(jnp.array([200.0, 600.0]), 0.3)) == 0.0         # 25 %
+    assert f(R.push_foot_load(jnp.array([0.0, 0.0]), 0.3)) == 0.0             # both up
+    assert f(R.push_foot_load(jnp.array([480.0, 320.0]), 0.3)) == pytest.approx(0.09)  # 60 %
+    assert f(R.push_foot_load(jnp.array([800.0, 0.0]), 0.3)) == pytest.approx(0.49)

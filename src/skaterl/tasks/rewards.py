@@ -148,6 +148,13 @@ def deck_roll(roll):
     return jnp.square(roll)
 
 
+def push_foot_load(foot_force, share_max):
+    """max(F_left / (F_left + F_right) − share_max, 0)²: the share of the soles' load the left
+    (push) foot carries beyond `share_max`; 0 while it carries no more, or is up."""
+    share = foot_force[0] / jnp.maximum(foot_force[0] + foot_force[1], 1.0)
+    return jnp.square(jnp.maximum(share - share_max, 0.0))
+
+
 def foot_air_time(was_in_contact, in_contact, air_steps, dt, threshold, cap):
     """At a touchdown, min(T_air, cap) − threshold (s), else 0 (Playground's feet_air_time):
     a foot that lands after a long swing earns it, one that taps the ground pays it."""

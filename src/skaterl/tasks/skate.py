@@ -74,6 +74,14 @@ def _skate_terms() -> dict[str, RewardTerm]:
         # long without it, held 0.19–0.82 and 4–40°/10 m (docs/reward_audit.md, "r6 and r7").
         "deck_roll": RewardTerm(R.deck_roll, -100.0, lambda s: (
             roll_pitch_yaw(s.readings.task["deck_quat"], jnp)[0],)),
+        # (choice) Off by default. The shipped r10 stands 58–61 % of its weight on the left foot
+        # while it pushes, and its swing touchdowns carry 51–58 %: there the deck slows at
+        # 1.3–1.6 m/s², against 0.07–0.17 m/s² with the foot up (0.4 and 0.8 m/s; the force
+        # clock r10 saturates at `contact_full_force_share`, so it cannot tell a light touch
+        # from standing on the foot). This charges the load beyond `left_load_share_max`
+        # (docs/reward_audit.md, "r11–r15").
+        "left_foot_load": RewardTerm(R.push_foot_load, 0.0, lambda s: (
+            s.readings.foot_force, s.reward.left_load_share_max)),
         # as the torso-rate term r4
         "right_foot_rotation_on_deck": RewardTerm(R.right_foot_rotation_on_deck, -0.1,
                                                   lambda s: (s.readings.task["deck_angvel"][:2],
@@ -175,6 +183,8 @@ class Skate(Task):
         config.reward.deck_tracking_average_s = 1.75
         config.reward.contact_full_force_share = 0.15   # (choice) a pushing left foot carries
         # 10–30 % of the weight (the rider stays on the deck); Singh's m·g/2 scored a real push < 0
+        config.reward.left_load_share_max = 0.3   # (choice) of the soles' load on a pushing
+        # left foot uncharged by `left_foot_load` (the scripted push plants it with 0.25)
         config.reward.air_time = {"threshold": 0.5,   # s: half the commanded 1.0 s swing
                                   "cap": 1.0}         # s: the commanded swing
         config.reward.right_foot_speed_cap = 1.0   # (m/s)², the top command squared
@@ -188,7 +198,7 @@ class Skate(Task):
         # (its speed over the deck, as while it is up). Over the deck, a foot planted on the
         # ground under a rolling board reads the board's speed: r10 collected 82 % of the
         # swing's r11 pay with the foot down (+1.44/s against +1.75/s up, at 0.4 and 0.8 m/s;
-        # `bench/swing_terms.py`, docs/reward_audit.md, "r11–r13").
+        # `bench/swing_terms.py`, docs/reward_audit.md, "r11–r15").
         config.heading = {
             # (choice, as legged_gym's heading command) a heading target per episode: the start
             # heading plus a small offset; the yaw-rate command is gain × the heading error,
