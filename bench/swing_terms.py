@@ -1,6 +1,7 @@
 """What each reward term pays a skate policy per second with its left foot down and with it up,
-in the commanded stance and in the commanded swing (eval episodes of a run's latest checkpoint
-or a policy folder; nominal physics unless `--stiff-trucks`; after the first cycle).
+in the commanded stance and in the commanded swing, and what the board does meanwhile (its
+acceleration, the share of the soles' load on the deck foot); eval episodes of a run's latest
+checkpoint or a policy folder, nominal physics unless `--stiff-trucks`, after the first cycle.
 
     python bench/swing_terms.py [RUN_OR_POLICY] [--speeds 0.4 0.8] [--episodes 16]
 
@@ -38,6 +39,9 @@ def main() -> None:
     alive, _ = metrics.alive_mask(records["terminated"])
     counted = metrics.after_first_cycle(alive, env.dt, env.task.schedule.period) > 0
     clock, down = records["left_swing"], records["left_foot_contact"] > 0.5
+    # the deck's acceleration over each step (m/s²); a world's first step has none
+    accel = np.diff(records["deck_speed"], axis=1, prepend=np.nan) / env.dt
+    counted[:, 0] = False
     terms = sorted(k for k in records if k.startswith("reward/"))
     for phase, in_phase in (("stance", clock < -0.5), ("swing", clock > 0.5)):
         masks = {"down": counted & in_phase & down, "up": counted & in_phase & ~down}
@@ -51,6 +55,10 @@ def main() -> None:
                 print(f"| {k.removeprefix('reward/')} | {d:+.3f} | {u:+.3f} | {d - u:+.3f} |")
         d, u = sum(rate["down"].values()), sum(rate["up"].values())
         print(f"| **sum** | {d:+.3f} | {u:+.3f} | {d - u:+.3f} |")
+        for label, x in (("deck acceleration, m/s²", accel),
+                         ("load on the deck foot", records["deck_foot_load"])):
+            d, u = (float(x[m].mean()) if m.any() else np.nan for m in masks.values())
+            print(f"| *{label}* | {d:+.3f} | {u:+.3f} | {d - u:+.3f} |")
 
 
 if __name__ == "__main__":
