@@ -65,3 +65,5 @@ def test_a_foot_down_in_its_swing_scores_as_a_still_one_not_by_the_board_rolling
             assert now == pytest.approx(then, abs=1e-4)
     with pytest.raises(ValueError, match="reward.left_swing_speed_touching.*zero, over_deck"):
         _scorer(left_swing_speed_touching="ground")
+    with pytest.raises(ValueError, match="reward.left_load_share_max.*1.5"):
+        _scorer(left_load_share_max=1.5)

@@ -273,6 +273,9 @@ class Skate(Task):
             task_config.fail("reward.left_swing_speed_touching",
                              c.reward.left_swing_speed_touching,
                              f"choose one of {', '.join(SWING_SPEED_TOUCHING)}")
+        if not 0 <= c.reward.left_load_share_max <= 1:
+            task_config.fail("reward.left_load_share_max", c.reward.left_load_share_max,
+                             "must be in [0, 1] of the soles' load")
         if not 0 < c.reward.contact_full_force_share <= 1:
             task_config.fail("reward.contact_full_force_share", c.reward.contact_full_force_share,
                              "must be in (0, 1] of the robot's weight")
