@@ -71,3 +71,16 @@ def test_a_swing_curriculum_shortens_the_left_swing_from_its_start():
         assert np.mean(left > 0) * SKATE.period == pytest.approx(scale * 1.0, abs=0.02)
         assert left[int(round((0.75 + 0.5 * scale) / 0.005))] == pytest.approx(1.0)
         assert left[int(round((0.75 + scale + 0.1) / 0.005))] == pytest.approx(-1.0)
+
+
+def test_deep_in_swing_is_the_swing_less_its_grace_at_each_end_and_never_for_a_standing_foot():
+    ts = np.arange(0.0, 1.75, 0.005)
+    for scale in (1.0, 0.6):
+        deep = np.array([bool(gait.deep_in_swing(SKATE, "left", t / SKATE.period, 0.1, np,
+                                                 scale)) for t in ts])
+        inside = ts[deep]
+        assert inside.min() == pytest.approx(0.75 + 0.1, abs=0.006)
+        assert inside.max() == pytest.approx(0.75 + scale * 1.0 - 0.1, abs=0.006)
+        assert deep.mean() * SKATE.period == pytest.approx(scale * 1.0 - 0.2, abs=0.01)
+    assert not np.any([gait.deep_in_swing(SKATE, "right", t / SKATE.period, 0.0, np)
+                       for t in ts])

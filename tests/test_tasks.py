@@ -298,6 +298,38 @@ def test_the_curriculum_shortens_the_swing_and_stiffens_the_trucks_only_while_tr
         tasks.make("skate", config)
 
 
+def test_a_foot_down_deep_in_its_swing_ends_a_training_episode_only_where_training_asks():
+    from skaterl.eval import evaluate
+
+    config = _quiet("skate")
+    config.swing_contact_ends_episode = {"enabled": True, "grace": 0.1}
+    period = config.gait.double_support + config.gait.single_support
+
+    def ends(env, seconds):
+        """One zero-action step from the start pose (the left sole on the ground; the reference
+        fades in from 0) that ends `seconds` into the cycle."""
+        state = env.reset(jax.random.PRNGKey(0))
+        state.info["phase"] = jnp.asarray((seconds - env.dt) / period)
+        state = env.step(state, jnp.zeros(12))
+        assert float(state.info["in_contact"][0]) == 1.0       # the left foot is down
+        return float(state.done), float(state.metrics.get("swing_contact_end", 0.0))
+
+    training = tasks.make("skate", config, curriculum_worlds=50)
+    assert ends(training, 0.75 + 0.5) == (1.0, 1.0)            # mid-swing
+    assert ends(training, 0.75 + 0.05) == (0.0, 0.0)           # inside the grace
+    assert ends(training, 0.3) == (0.0, 0.0)                   # in the stance
+    assert ends(tasks.make("skate", config), 0.75 + 0.5) == (0.0, 0.0)   # not training
+    assert not evaluate.eval_config(_FakePolicy(config), 2.0, {}).swing_contact_ends_episode.enabled
+    with pytest.raises(ValueError, match="swing_contact_ends_episode.grace"):
+        config.swing_contact_ends_episode.grace = -0.1
+        tasks.make("skate", config)
+
+
+class _FakePolicy:
+    def __init__(self, config):
+        self.meta = {"env_config": config.to_dict(), "task": "skate"}
+
+
 def test_the_push_reference_plants_the_left_sole_then_swings_it_forward_and_up():
     """The table is the stance IK of the push: forward kinematics of home + offset puts the
     left sole where `push_foot` says and both soles `weight_shift` to the left of the pelvis

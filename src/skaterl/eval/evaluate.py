@@ -37,6 +37,7 @@ def eval_config(policy: Policy, seconds: float, conditions: dict) -> ml_collecti
     config.episode_length = int(round(seconds / config.ctrl_dt))
     config.command.resample_every = config.episode_length + 1
     config.reset.random_phase = False
+    config.swing_contact_ends_episode.enabled = False   # a training rule: the ride shows
     if "heading" in config:
         config.heading.target_offset = (0.0, 0.0)    # hold the start heading: drift shows
     dr = config.domain_randomization

@@ -79,6 +79,9 @@ class LeggedTask(Env):
         c = config.curriculum
         self._curriculum_worlds = (int(curriculum_worlds) if curriculum_worlds and (
             c.swing_start != 1.0 or c.truck_stiffness_start != 1.0) else None)
+        # Training's own rule (`config.swing_contact_ends_episode`), like the curriculum.
+        self._swing_contact_ends = bool(curriculum_worlds
+                                        and config.swing_contact_ends_episode.enabled)
 
     # -- Brax Env interface ---------------------------------------------------------------
     @property
@@ -195,6 +198,7 @@ class LeggedTask(Env):
         return (tuple(f"reward/{k}" for k in self._scales)
                 + ("terminated", "reward_clipped", "diverged")
                 + (("curriculum", "swing_scale") if self._curriculum_worlds else ())
+                + (("swing_contact_end",) if self._swing_contact_ends else ())
                 + tuple(self._step_metric_names()))
 
     def _step_metric_names(self) -> tuple[str, ...]:
@@ -255,7 +259,8 @@ class LeggedTask(Env):
         readings, info, swing, in_contact, fell, terms, reward = self.score(m, action, info)
 
         diverged = physics.diverged
-        terminated = fell | diverged
+        swing_contact = self._swing_contact(info, in_contact)
+        terminated = fell | diverged | swing_contact
         info["task_steps"] = info["task_steps"] + 1
         truncated = (info["task_steps"] >= self.config.episode_length) & ~terminated
         done = terminated | truncated
@@ -277,6 +282,8 @@ class LeggedTask(Env):
                        diverged=diverged.astype(jnp.float32),
                        **({"curriculum": progress, "swing_scale": info["swing_scale"]}
                           if self._curriculum_worlds else {}),
+                       **({"swing_contact_end": swing_contact.astype(jnp.float32)}
+                          if self._swing_contact_ends else {}),
                        **self.task.step_metrics(readings, info, in_contact, swing, jnp))
         # A diverged world's readings are garbage (not only NaN): its metrics read 0, but for
         # `diverged` itself.
@@ -290,6 +297,17 @@ class LeggedTask(Env):
                      for k, v in fresh.items()})
         return state.replace(pipeline_state=physics, obs=obs, reward=reward,
                              done=done.astype(jnp.float32), metrics=metrics, info=info)
+
+    def _swing_contact(self, info, in_contact):
+        """Whether a foot bears weight deep inside its swing (training's
+        `swing_contact_ends_episode`; always False without it)."""
+        if not self._swing_contact_ends:
+            return jnp.zeros((), bool)
+        rule = self.config.swing_contact_ends_episode
+        scale = self.task.swing_scale(info, jnp)
+        deep = jnp.stack([gait.deep_in_swing(self.schedule, foot, info["phase"], rule.grace,
+                                             jnp, scale) for foot in gait.FEET])
+        return jnp.any(deep & in_contact)
 
     def _maybe_shove(self, physics, countdown, rng, k_dir):
         countdown = countdown - 1

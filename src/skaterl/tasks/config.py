@@ -69,6 +69,11 @@ def base_config() -> ml_collections.ConfigDict:
             "joint_limit_margin": 0.05,   # rad past a limit that ends the episode (choice:
                                           # MuJoCo's soft limits let joints dip in slightly)
         },
+        # Training only (evaluation and deploy-sim always run the task itself): end an episode
+        # when a foot bears more than `contact_force` deep inside its swing, `grace` s after
+        # the swing starts and before it ends, as legged-locomotion codes end one on a
+        # forbidden contact. Off: such a touchdown only costs what the reward charges.
+        "swing_contact_ends_episode": {"enabled": False, "grace": 0.1},
         "reset": {"joint_noise": 0.02,    # rad uniform on leg joints (Playground uses 0.05)
                   "random_phase": True},  # start anywhere in the gait cycle (Singh)
         "shoves": {"enabled": True,
@@ -139,6 +144,9 @@ def validate(config, reward_terms: tuple[str, ...]) -> None:
         fail("reward.tracking_sigma", config.reward.tracking_sigma, "must be > 0")
     if not config.noise.level >= 0:
         fail("noise.level", config.noise.level, "must be ≥ 0")
+    if not config.swing_contact_ends_episode.grace >= 0:
+        fail("swing_contact_ends_episode.grace", config.swing_contact_ends_episode.grace,
+             "must be ≥ 0 s")
     check_range("shoves.interval", config.shoves.interval, lower=0.0)
     check_range("shoves.speed", config.shoves.speed, lower=0.0)
     if config.shoves.enabled and config.shoves.interval[0] < config.ctrl_dt:

@@ -90,6 +90,22 @@ def swing_indicator(schedule: GaitSchedule, foot: str, phase, xp=None, scale=1.0
     return 2.0 * membership - 1.0
 
 
+def deep_in_swing(schedule: GaitSchedule, foot: str, phase, margin: float, xp=None, scale=1.0):
+    """True where the phase lies in the foot's swing window (`scale` as in `swing_indicator`)
+    at least `margin` s after its start and before its end; False for a foot that never
+    swings."""
+    xp = xp or _jnp()
+    phase = xp.asarray(phase)
+    window = schedule.window(foot)
+    if window is None:
+        return xp.zeros_like(phase, dtype=bool)
+    start, length = window
+    length = length * scale
+    inner = margin / schedule.period
+    u = xp.mod(phase - start - length / 2 + 0.5, 1.0) - 0.5 + length / 2
+    return (u >= inner) & (u < length - inner)
+
+
 def indicators(schedule: GaitSchedule, phase, xp=None, scale=1.0):
     """Swing indicators of (left, right), shape (2,); `scale` as in `swing_indicator`."""
     xp = xp or _jnp()
