@@ -84,3 +84,6 @@ def test_deep_in_swing_is_the_swing_less_its_grace_at_each_end_and_never_for_a_s
         assert deep.mean() * SKATE.period == pytest.approx(scale * 1.0 - 0.2, abs=0.01)
     assert not np.any([gait.deep_in_swing(SKATE, "right", t / SKATE.period, 0.0, np)
                        for t in ts])
+    mid = (0.75 + 0.5) / SKATE.period              # half a second into the swing
+    assert not gait.deep_in_swing(SKATE, "left", mid, 0.1, np, 1.0, started_within=0.4)
+    assert gait.deep_in_swing(SKATE, "left", mid, 0.1, np, 1.0, started_within=0.6)

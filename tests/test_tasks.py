@@ -301,15 +301,16 @@ def test_the_curriculum_shortens_the_swing_and_stiffens_the_trucks_only_while_tr
 def test_a_foot_down_deep_in_its_swing_ends_a_training_episode_only_where_training_asks():
     from skaterl.eval import evaluate
 
-    config = _quiet("skate")
+    config = _quiet("skate", reference="none")   # a zero action holds the start pose
     config.swing_contact_ends_episode = {"enabled": True, "grace": 0.1}
     period = config.gait.double_support + config.gait.single_support
 
-    def ends(env, seconds):
-        """One zero-action step from the start pose (the left sole on the ground; the reference
-        fades in from 0) that ends `seconds` into the cycle."""
+    def ends(env, seconds, after=2.0):
+        """One zero-action step from the start pose (the left sole on the ground) that ends
+        `seconds` into the cycle, `after` s into the episode."""
         state = env.reset(jax.random.PRNGKey(0))
-        state.info["phase"] = jnp.asarray((seconds - env.dt) / period)
+        state.info.update(phase=jnp.asarray((seconds - env.dt) / period),
+                          task_steps=jnp.asarray(int(round(after / env.dt)) - 1))
         state = env.step(state, jnp.zeros(12))
         assert float(state.info["in_contact"][0]) == 1.0       # the left foot is down
         return float(state.done), float(state.metrics.get("swing_contact_end", 0.0))
@@ -317,6 +318,8 @@ def test_a_foot_down_deep_in_its_swing_ends_a_training_episode_only_where_traini
     training = tasks.make("skate", config, curriculum_worlds=50)
     assert ends(training, 0.75 + 0.5) == (1.0, 1.0)            # mid-swing
     assert ends(training, 0.75 + 0.05) == (0.0, 0.0)           # inside the grace
+    assert ends(training, 0.75 + 0.5, after=0.4) == (0.0, 0.0)   # begun before the episode
+    assert ends(training, 0.75 + 0.5, after=0.6) == (1.0, 1.0)
     assert ends(training, 0.3) == (0.0, 0.0)                   # in the stance
     assert ends(tasks.make("skate", config), 0.75 + 0.5) == (0.0, 0.0)   # not training
     assert not evaluate.eval_config(_FakePolicy(config), 2.0, {}).swing_contact_ends_episode.enabled

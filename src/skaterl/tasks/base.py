@@ -299,14 +299,16 @@ class LeggedTask(Env):
                              done=done.astype(jnp.float32), metrics=metrics, info=info)
 
     def _swing_contact(self, info, in_contact):
-        """Whether a foot bears weight deep inside its swing (training's
-        `swing_contact_ends_episode`; always False without it)."""
+        """Whether a foot bears weight deep inside a swing that began in this episode
+        (training's `swing_contact_ends_episode`; always False without it). `info` is the
+        step's, scored: its clock at the step's end, `task_steps` still the steps before it."""
         if not self._swing_contact_ends:
             return jnp.zeros((), bool)
         rule = self.config.swing_contact_ends_episode
         scale = self.task.swing_scale(info, jnp)
+        elapsed = (info["task_steps"] + 1) * self.dt
         deep = jnp.stack([gait.deep_in_swing(self.schedule, foot, info["phase"], rule.grace,
-                                             jnp, scale) for foot in gait.FEET])
+                                             jnp, scale, elapsed) for foot in gait.FEET])
         return jnp.any(deep & in_contact)
 
     def _maybe_shove(self, physics, countdown, rng, k_dir):

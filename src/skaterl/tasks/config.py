@@ -70,9 +70,10 @@ def base_config() -> ml_collections.ConfigDict:
                                           # MuJoCo's soft limits let joints dip in slightly)
         },
         # Training only (evaluation and deploy-sim always run the task itself): end an episode
-        # when a foot bears more than `contact_force` deep inside its swing, `grace` s after
-        # the swing starts and before it ends, as legged-locomotion codes end one on a
-        # forbidden contact. Off: such a touchdown only costs what the reward charges.
+        # when a foot bears more than `contact_force` deep inside a swing that began in the
+        # episode, `grace` s after the swing starts and before it ends, as legged-locomotion
+        # codes end one on a forbidden contact. Off: such a touchdown only costs what the
+        # reward charges.
         "swing_contact_ends_episode": {"enabled": False, "grace": 0.1},
         "reset": {"joint_noise": 0.02,    # rad uniform on leg joints (Playground uses 0.05)
                   "random_phase": True},  # start anywhere in the gait cycle (Singh)

@@ -90,10 +90,12 @@ def swing_indicator(schedule: GaitSchedule, foot: str, phase, xp=None, scale=1.0
     return 2.0 * membership - 1.0
 
 
-def deep_in_swing(schedule: GaitSchedule, foot: str, phase, margin: float, xp=None, scale=1.0):
+def deep_in_swing(schedule: GaitSchedule, foot: str, phase, margin: float, xp=None, scale=1.0,
+                  started_within=None):
     """True where the phase lies in the foot's swing window (`scale` as in `swing_indicator`)
-    at least `margin` s after its start and before its end; False for a foot that never
-    swings."""
+    at least `margin` s after its start and before its end, and (given `started_within`, s)
+    the swing began no longer ago than that: an episode's elapsed time leaves out a swing
+    already under way when it started. False for a foot that never swings."""
     xp = xp or _jnp()
     phase = xp.asarray(phase)
     window = schedule.window(foot)
@@ -103,7 +105,10 @@ def deep_in_swing(schedule: GaitSchedule, foot: str, phase, margin: float, xp=No
     length = length * scale
     inner = margin / schedule.period
     u = xp.mod(phase - start - length / 2 + 0.5, 1.0) - 0.5 + length / 2
-    return (u >= inner) & (u < length - inner)
+    deep = (u >= inner) & (u < length - inner)
+    if started_within is not None:
+        deep = deep & (u * schedule.period <= started_within + 1e-6)
+    return deep
 
 
 def indicators(schedule: GaitSchedule, phase, xp=None, scale=1.0):
