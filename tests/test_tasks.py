@@ -299,10 +299,12 @@ def test_the_curriculum_shortens_the_swing_and_stiffens_the_trucks_only_while_tr
 
 
 def test_a_foot_down_deep_in_its_swing_ends_a_training_episode_only_where_training_asks():
+    """`swing_contact_ends_episode`: deep in a swing begun in the episode, in training, in the
+    drawn share of its episodes; never in evaluation."""
     from skaterl.eval import evaluate
 
     config = _quiet("skate", reference="none")   # a zero action holds the start pose
-    config.swing_contact_ends_episode = {"enabled": True, "grace": 0.1}
+    config.swing_contact_ends_episode = {"enabled": True, "grace": 0.1, "share": 1.0}
     period = config.gait.double_support + config.gait.single_support
 
     def ends(env, seconds, after=2.0):
@@ -322,6 +324,18 @@ def test_a_foot_down_deep_in_its_swing_ends_a_training_episode_only_where_traini
     assert ends(training, 0.75 + 0.5, after=0.6) == (1.0, 1.0)
     assert ends(training, 0.3) == (0.0, 0.0)                   # in the stance
     assert ends(tasks.make("skate", config), 0.75 + 0.5) == (0.0, 0.0)   # not training
+    drawn = jax.vmap(training._swing_rule)(jax.random.split(jax.random.PRNGKey(1), 400))
+    assert bool(np.all(drawn["swing_rule"]))               # share 1: in every one
+    config.swing_contact_ends_episode.share = 0.0          # in no training episode
+    assert ends(tasks.make("skate", config, curriculum_worlds=50), 0.75 + 0.5) == (0.0, 0.0)
+    config.swing_contact_ends_episode.share = 0.5
+    half = tasks.make("skate", config, curriculum_worlds=50)
+    drawn = jax.vmap(half._swing_rule)(jax.random.split(jax.random.PRNGKey(1), 400))
+    assert 0.4 < float(np.mean(drawn["swing_rule"])) < 0.6
+    with pytest.raises(ValueError, match="swing_contact_ends_episode.share"):
+        config.swing_contact_ends_episode.share = 1.5
+        tasks.make("skate", config)
+    config.swing_contact_ends_episode.share = 1.0
     assert not evaluate.eval_config(_FakePolicy(config), 2.0, {}).swing_contact_ends_episode.enabled
     with pytest.raises(ValueError, match="swing_contact_ends_episode.grace"):
         config.swing_contact_ends_episode.grace = -0.1

@@ -126,7 +126,17 @@ class LeggedTask(Env):
                                                   self.config.domain_randomization, k_params,
                                                   self._truck_factor(progress)),
                 "shove_countdown": self._shove_interval(k_shove),
+                **self._swing_rule(k_task),
                 **self.task.sample_episode(k_task)}
+
+    def _swing_rule(self, rng) -> dict:
+        """Whether training's `swing_contact_ends_episode` holds in this episode (drawn with
+        probability `share`; unobserved, so a touchdown costs the policy `share` of what
+        follows it, a fall all of it); nothing without the rule."""
+        if not self._swing_contact_ends:
+            return {}
+        share = self.config.swing_contact_ends_episode.share
+        return {"swing_rule": jax.random.uniform(jax.random.fold_in(rng, 1)) < share}
 
     def _shove_interval(self, rng):
         low, high = self.config.shoves.interval
@@ -309,7 +319,7 @@ class LeggedTask(Env):
         elapsed = (info["task_steps"] + 1) * self.dt
         deep = jnp.stack([gait.deep_in_swing(self.schedule, foot, info["phase"], rule.grace,
                                              jnp, scale, elapsed) for foot in gait.FEET])
-        return jnp.any(deep & in_contact)
+        return jnp.any(deep & in_contact) & info["swing_rule"]
 
     def _maybe_shove(self, physics, countdown, rng, k_dir):
         countdown = countdown - 1

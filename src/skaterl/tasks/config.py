@@ -72,9 +72,9 @@ def base_config() -> ml_collections.ConfigDict:
         # Training only (evaluation and deploy-sim always run the task itself): end an episode
         # when a foot bears more than `contact_force` deep inside a swing that began in the
         # episode, `grace` s after the swing starts and before it ends, as legged-locomotion
-        # codes end one on a forbidden contact. Off: such a touchdown only costs what the
-        # reward charges.
-        "swing_contact_ends_episode": {"enabled": False, "grace": 0.1},
+        # codes end one on a forbidden contact, in a drawn `share` of the episodes. Off: such
+        # a touchdown only costs what the reward charges.
+        "swing_contact_ends_episode": {"enabled": False, "grace": 0.1, "share": 1.0},
         "reset": {"joint_noise": 0.02,    # rad uniform on leg joints (Playground uses 0.05)
                   "random_phase": True},  # start anywhere in the gait cycle (Singh)
         "shoves": {"enabled": True,
@@ -148,6 +148,9 @@ def validate(config, reward_terms: tuple[str, ...]) -> None:
     if not config.swing_contact_ends_episode.grace >= 0:
         fail("swing_contact_ends_episode.grace", config.swing_contact_ends_episode.grace,
              "must be ≥ 0 s")
+    if not 0 <= config.swing_contact_ends_episode.share <= 1:
+        fail("swing_contact_ends_episode.share", config.swing_contact_ends_episode.share,
+             "must be in [0, 1] of the training episodes")
     check_range("shoves.interval", config.shoves.interval, lower=0.0)
     check_range("shoves.speed", config.shoves.speed, lower=0.0)
     if config.shoves.enabled and config.shoves.interval[0] < config.ctrl_dt:
