@@ -69,11 +69,12 @@ def base_config() -> ml_collections.ConfigDict:
             "joint_limit_margin": 0.05,   # rad past a limit that ends the episode (choice:
                                           # MuJoCo's soft limits let joints dip in slightly)
         },
-        # Training only (evaluation and deploy-sim always run the task itself): end an episode
-        # when a foot bears more than `contact_force` deep inside a swing that began in the
-        # episode, `grace` s after the swing starts and before it ends, as legged-locomotion
-        # codes end one on a forbidden contact, in a drawn `share` of the episodes. Off: such
-        # a touchdown only costs what the reward charges.
+        # Training only (evaluation and deploy-sim always run the task itself): in a drawn
+        # `share` of the training episodes, end one when a foot bears more than
+        # `contact_force` deep inside a swing that began in it, from `grace` s after the
+        # swing's start to `grace` s before its end (as legged-locomotion codes end an episode
+        # on a forbidden contact). Off: such a touchdown only costs what the reward charges
+        # (docs/reward_audit.md, "r16–r19").
         "swing_contact_ends_episode": {"enabled": False, "grace": 0.1, "share": 1.0},
         "reset": {"joint_noise": 0.02,    # rad uniform on leg joints (Playground uses 0.05)
                   "random_phase": True},  # start anywhere in the gait cycle (Singh)
