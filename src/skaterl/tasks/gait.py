@@ -67,6 +67,12 @@ def _smoothstep(x, xp):
     return x * x * (3.0 - 2.0 * x)
 
 
+def _from_swing_start(phase, start, length, xp):
+    """The phase measured from a swing's start (cycles), wrapped so the swing sits in the
+    middle of the cycle around it."""
+    return xp.mod(phase - start - length / 2 + 0.5, 1.0) - 0.5 + length / 2
+
+
 def swing_indicator(schedule: GaitSchedule, foot: str, phase, xp=None, scale=1.0):
     """+1 in the foot's swing window, −1 in stance, smooth across the edges. `scale` (a number
     or an array, in (0, 1]) shortens the swing from its start: a swing curriculum."""
@@ -80,8 +86,7 @@ def swing_indicator(schedule: GaitSchedule, foot: str, phase, xp=None, scale=1.0
         return xp.ones_like(phase)
     length = length * scale
     half = schedule.relax * xp.minimum(length, 1.0 - length)
-    # Position measured from the swing's start, wrapped so the swing sits in the middle.
-    u = xp.mod(phase - start - length / 2 + 0.5, 1.0) - 0.5 + length / 2
+    u = _from_swing_start(phase, start, length, xp)
     if schedule.relax == 0.0:
         membership = ((u >= 0) & (u < length)).astype(phase.dtype)
     else:
@@ -104,7 +109,7 @@ def deep_in_swing(schedule: GaitSchedule, foot: str, phase, margin: float, xp=No
     start, length = window
     length = length * scale
     inner = margin / schedule.period
-    u = xp.mod(phase - start - length / 2 + 0.5, 1.0) - 0.5 + length / 2
+    u = _from_swing_start(phase, start, length, xp)
     deep = (u >= inner) & (u < length - inner)
     if started_within is not None:
         deep = deep & (u * schedule.period <= started_within + 1e-6)
