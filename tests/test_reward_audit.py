@@ -43,12 +43,13 @@ def test_tapping_pays_for_each_short_flight(scorer):
 
 
 def test_the_papers_clock_weights_hardly_tell_a_push_from_a_tap():
-    """Why the first policy ignored the clock: at r10 0.02 / r11 0.2 a tap earns within 3 %
-    of a push at the same speed."""
+    """Why the first policy ignored the clock: at r10 0.02 / r11 0.2 a tap earns within 4 %
+    of a push at the same speed (3 % before the push's pelvis rose and rolled in the swing,
+    which costs it ~1 % in base and CoM speed terms)."""
     scorer = _scorer(paper_weights=True)
     push = scorer("push", 0.5, 0.5)["reward"]
     tap = scorer("tap", 0.5, 0.5)["reward"]
-    assert abs(push - tap) < 0.03 * push
+    assert abs(push - tap) < 0.04 * push
 
 
 def test_a_foot_down_in_its_swing_scores_as_a_still_one_not_by_the_board_rolling_under_it(scorer):

@@ -348,9 +348,10 @@ class _FakePolicy:
 
 
 def test_the_push_reference_plants_the_left_sole_then_swings_it_forward_and_up():
-    """The table is the stance IK of the push: forward kinematics of home + offset puts the
-    left sole where `push_foot` says and both soles `weight_shift` to the left of the pelvis
-    (the pelvis over towards the deck foot); numpy and JAX agree."""
+    """The table is the stance IK of the push: forward kinematics of home + offset, with the
+    pelvis in the table's pose (risen, rolled), puts the left sole where `push_foot` says and
+    both soles `weight_shift` to the left of the pelvis (the pelvis over towards the deck foot),
+    both flat; numpy and JAX agree."""
     from skaterl.models import scene as scenes
     from skaterl.specs import kinematics, reemc
     from skaterl.tasks import reference
@@ -360,9 +361,13 @@ def test_the_push_reference_plants_the_left_sole_then_swings_it_forward_and_up()
     period = g.double_support + g.single_support
     home = np.asarray(env.default_pose)
 
-    def soles(offset):
+    def soles(offset, rise=0.0, roll=0.0):
+        """Sole poses (4×4) in the pelvis's yaw frame, from the home pelvis's origin."""
         q = home + offset
-        return [kinematics.sole_pose_in_base(side, q[i:i + 6])[:3, 3]
+        pelvis = np.eye(4)
+        pelvis[:3, :3] = kinematics.rpy_matrix(roll, 0.0, 0.0)
+        pelvis[2, 3] = rise
+        return [pelvis @ kinematics.sole_pose_in_base(side, q[i:i + 6])
                 for side, i in (("left", 0), ("right", 6))]
 
     assert reemc.LEG_JOINT_NAMES[0].startswith("leg_left")
@@ -370,17 +375,31 @@ def test_the_push_reference_plants_the_left_sole_then_swings_it_forward_and_up()
     for t, speed in ((0.0, 0.4), (0.3, 0.4), (g.double_support + 0.5, 0.4), (1.2, 0.85)):
         want = reference.push_foot(t, speed, g.double_support, g.single_support,
                                    window=env.task.push_window)
-        shift = reference.weight_shift(t, speed, g.double_support, g.single_support,
-                                       g.weight_shift, env.task.push_window)
-        left, right = soles(np.asarray(ref.offset(np.asarray(t / period), np.asarray(speed), np)))
-        np.testing.assert_allclose(left - left_home, [want.x, shift, want.height], atol=2e-3)
-        np.testing.assert_allclose(right - right_home, [0.0, shift, 0.0], atol=2e-3)
-    assert reference.push_foot(g.double_support + 0.5, 0.4, g.double_support,
+        shift, rise, roll = reference.pelvis_pose(t, speed, g.double_support, g.single_support,
+                                                  g.weight_shift, g.swing_rise, g.swing_roll,
+                                                  env.task.push_window)
+        phase, speed = np.asarray(t / period), np.asarray(speed)
+        np.testing.assert_allclose(ref.pelvis_pose(phase, speed), (rise, roll), atol=2e-3)
+        left, right = soles(np.asarray(ref.offset(phase, speed, np)), rise, roll)
+        np.testing.assert_allclose(left[:3, 3] - left_home[:3, 3], [want.x, shift, want.height],
+                                   atol=2e-3)
+        np.testing.assert_allclose(right[:3, 3] - right_home[:3, 3], [0.0, shift, 0.0],
+                                   atol=2e-3)
+        for sole, sole_home in ((left, left_home), (right, right_home)):
+            np.testing.assert_allclose(sole[:3, :3], sole_home[:3, :3], atol=1e-2)
+    mid_swing = g.double_support + g.single_support / 2
+    assert reference.push_foot(mid_swing, 0.4, g.double_support,
                                g.single_support).height == reference.SWING_HEIGHT
+    assert reference.pelvis_pose(mid_swing, 0.4, g.double_support, g.single_support,
+                                 g.weight_shift, g.swing_rise, g.swing_roll)[1:] == (
+        g.swing_rise, g.swing_roll)
     phases, speeds = jnp.linspace(0.0, 0.99, 7), jnp.linspace(0.1, 1.1, 7)
     for phase, speed in zip(phases, speeds):
         np.testing.assert_allclose(ref.offset(phase, speed, jnp),
                                    ref.offset(np.asarray(phase), np.asarray(speed), np),
+                                   atol=1e-6)
+        np.testing.assert_allclose(ref.pelvis_pose(phase, speed, jnp),
+                                   ref.pelvis_pose(np.asarray(phase), np.asarray(speed), np),
                                    atol=1e-6)
     assert scenes.balanced_stance("skate").left_sole_height == 0.0
 

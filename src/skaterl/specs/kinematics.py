@@ -62,14 +62,17 @@ class Stance:
     right_sole_height: float = 0.0
 
 
-def leg_ik_flat_foot(side: str, sole_in_base) -> np.ndarray:
-    """Six leg angles putting the sole at `sole_in_base` (m) with the foot parallel to the pelvis.
+def leg_ik_flat_foot(side: str, sole_in_base, sole_roll: float = 0.0) -> np.ndarray:
+    """Six leg angles putting the sole at `sole_in_base` (m) with the foot parallel to the pelvis
+    (or rolled `sole_roll` rad from it about the pelvis's forward axis).
 
-    Hip yaw 0; the hip roll tilts the leg plane, the ankle roll undoes it; the knee solves the
-    two 0.3 m links; ankle pitch = −(hip pitch + knee) keeps the foot level.
+    Hip yaw 0; the hip roll tilts the leg plane, the ankle roll undoes it (and adds `sole_roll`);
+    the knee solves the two 0.3 m links; ankle pitch = −(hip pitch + knee) keeps the foot level.
     """
     hip = np.array(reemc.LINK_BY_NAME[f"leg_{side}_1_link"].origin_xyz)
-    ankle = np.asarray(sole_in_base, float) + np.array([0.0, 0.0, reemc.SOLE_ORIGIN_XYZ[0]])
+    up = reemc.SOLE_ORIGIN_XYZ[0]      # the ankle above the sole, along the foot's own z
+    ankle = np.asarray(sole_in_base, float) + np.array(
+        [0.0, -up * math.sin(sole_roll), up * math.cos(sole_roll)])
     dx, dy, dz = ankle - hip
     roll = math.atan2(dy, -dz)
     in_plane_down = math.hypot(dy, dz)
@@ -83,7 +86,7 @@ def leg_ik_flat_foot(side: str, sole_in_base) -> np.ndarray:
     knee = math.acos(cos_knee)
     toward_ankle = math.atan2(-dx, in_plane_down)
     hip_pitch = toward_ankle - math.atan2(shank * math.sin(knee), thigh + shank * math.cos(knee))
-    q = np.array([0.0, roll, hip_pitch, knee, -(hip_pitch + knee), -roll])
+    q = np.array([0.0, roll, hip_pitch, knee, -(hip_pitch + knee), sole_roll - roll])
     for name, angle in zip((f"leg_{side}_{i}_joint" for i in range(1, 7)), q):
         joint = reemc.JOINTS[name]
         if not joint.lower <= angle <= joint.upper:

@@ -182,6 +182,8 @@ PREDATED = {
     "gait.push_window": "full",      # before `reach`: the paper's 0.75 s of contact
     "reward.scales.right_foot_placement": 0.0,   # before the term: not scored (its default)
     "gait.weight_shift": 0.0,        # before the weight shift: the pelvis between the feet
+    "gait.swing_rise": 0.0,          # before the swing's pelvis pose: level, at the home height
+    "gait.swing_roll": 0.0,
     "reward.deck_tracking_average_s": 0.0,   # before the average: the instantaneous deck speed
     "reward.scales.deck_roll": 0.0,  # before the term: not scored
     "reward.left_swing_speed_touching": "over_deck",   # before: as while the foot is up

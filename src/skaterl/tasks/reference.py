@@ -37,6 +37,9 @@ SWING_HEIGHT = 0.08         # m
 SPEEDS = tuple(np.round(np.linspace(0.0, 1.2, 13), 3))   # m/s of the table's rows
 PHASES = 175                # samples per cycle (10 ms of a 1.75 s cycle)
 SHIFT_EASE_S = 0.25         # s over which the weight shift eases out and back in (choice)
+LIFT_EASE_S = 0.35          # s over which the pelvis rises after the lift and sinks before the
+                            # landing (choice: sooner, the left leg cannot reach the sole still
+                            # low and behind, `reach` at 0.07 m)
 RAMP_S = 0.5                # s over which an episode fades the reference in (choice: from the
                             # home pose a random phase can ask for the sole 15 cm away at once)
 
@@ -101,48 +104,109 @@ def weight_shift(t: float, speed: float, double_support: float, single_support: 
     return size * (1.0 - planted)
 
 
-def leg_angles(stance: kinematics.Stance, foot: LeftFoot, shift: float = 0.0) -> np.ndarray:
+def air_lift(t: float, speed: float, double_support: float, single_support: float,
+             window: str = "full") -> float:
+    """How much of the swing's pelvis pose (`Reference.push`'s `rise` and `roll`) holds at time
+    t (s) of the push, in [0, 1]: none while the left sole is planted, eased in (smoothstep over
+    `LIFT_EASE_S`) after it lifts and out before it lands."""
+    period = double_support + single_support
+    phase = t % period
+    landing = double_support - float(contact_time(speed, double_support, window))
+    if landing <= phase < double_support:
+        return 0.0
+    since_lift = (phase - double_support) % period
+    until_landing = (landing - phase) % period
+
+    def ease(u):
+        u = min(max(u, 0.0), 1.0)
+        return u * u * (3.0 - 2.0 * u)
+
+    return min(ease(since_lift / LIFT_EASE_S), ease(until_landing / LIFT_EASE_S))
+
+
+def pelvis_pose(t: float, speed: float, double_support: float, single_support: float,
+                shift: float, rise: float, roll: float, window: str = "full"):
+    """(m towards the deck foot, m up, rad rolled over it) of the push's pelvis at time t (s):
+    the shift and the roll as `weight_shift` eases them, the rise as `air_lift` does."""
+    over = weight_shift(t, speed, double_support, single_support, 1.0, window)
+    lift = air_lift(t, speed, double_support, single_support, window)
+    return over * shift, lift * rise, over * roll
+
+
+def leg_angles(stance: kinematics.Stance, foot: LeftFoot, shift: float = 0.0,
+               rise: float = 0.0, roll: float = 0.0) -> np.ndarray:
     """The 12 leg angles (PAL order) with the left sole at `foot`, the right one at `stance`,
-    and the pelvis `shift` m towards the right sole (both soles move by +shift in the pelvis
-    frame's y)."""
-    moved = dataclasses.replace(
-        stance, left_sole_xy=(stance.left_sole_xy[0] + foot.x, stance.left_sole_xy[1] + shift),
-        right_sole_xy=(stance.right_sole_xy[0], stance.right_sole_xy[1] + shift),
-        left_sole_height=foot.height)
-    angles = kinematics.stance_leg_angles(moved)
-    return np.array([angles[n] for n in reemc.LEG_JOINT_NAMES])
+    the pelvis `shift` m towards the right sole (both soles move by +shift in the pelvis
+    frame's y), `rise` m higher and rolled `roll` rad about its forward axis (+: its right side
+    down, over the deck foot), both soles still flat: the ankle rolls undo the pelvis's roll."""
+    soles = {"left": (stance.left_sole_xy[0] + foot.x, stance.left_sole_xy[1] + shift,
+                      foot.height),
+             "right": (stance.right_sole_xy[0], stance.right_sole_xy[1] + shift,
+                       stance.right_sole_height)}
+    c, s = np.cos(roll), np.sin(roll)
+    angles = []
+    for side in ("left", "right"):      # PAL order: the left leg's six, then the right's
+        x, y, height = soles[side]
+        z = height - stance.pelvis_height - rise
+        angles.append(kinematics.leg_ik_flat_foot(side, (x, c * y + s * z, -s * y + c * z),
+                                                  sole_roll=-roll))
+    assert reemc.LEG_JOINT_NAMES[0].startswith("leg_left")
+    return np.concatenate(angles)
 
 
 @dataclasses.dataclass(frozen=True)
 class Reference:
-    """Joint-angle offsets from the home stance, `offsets[speed row, phase sample, joint]`."""
+    """Joint-angle offsets from the home stance, `offsets[speed row, phase sample, joint]`, and
+    the pelvis pose they make, `pelvis[speed row, phase sample]` = (m above the home stance's
+    height, rad of roll towards the deck foot)."""
 
     speeds: np.ndarray      # (S,) m/s, evenly spaced
     offsets: np.ndarray     # (S, P, 12) rad
+    pelvis: np.ndarray | None = None   # (S, P, 2) m, rad; a policy file keeps no pelvis
 
     @classmethod
     def push(cls, stance: kinematics.Stance, double_support: float, single_support: float,
-             window: str = "full", shift: float = 0.0) -> Reference:
-        """The push's table; `shift` (m) moves the pelvis towards the deck foot while the left
-        foot is in the air (`weight_shift`)."""
+             window: str = "full", shift: float = 0.0, rise: float = 0.0,
+             roll: float = 0.0) -> Reference:
+        """The push's table. While the left foot is in the air the pelvis stands `shift` (m)
+        towards the deck foot and rolled `roll` (rad) over it (both as `weight_shift` eases
+        them), and `rise` (m) higher once the sole is off the ground (`air_lift`): on one leg
+        the deck foot's knee then bends less and its hip roll carries less of the weight."""
         period = double_support + single_support
         home = leg_angles(stance, LeftFoot(0.0, 0.0, 0.0))
 
-        def angles(t, speed):
+        def sample(t, speed):
             foot = push_foot(t, speed, double_support, single_support, window=window)
-            return leg_angles(stance, foot, weight_shift(t, speed, double_support,
-                                                         single_support, shift, window))
+            moved, up, rolled = pelvis_pose(t, speed, double_support, single_support, shift,
+                                            rise, roll, window)
+            return leg_angles(stance, foot, moved, up, rolled) - home, (up, rolled)
 
-        offsets = np.array([[angles(k / PHASES * period, speed) - home for k in range(PHASES)]
-                            for speed in SPEEDS])
-        return cls(np.asarray(SPEEDS, np.float32), offsets.astype(np.float32))
+        rows = [[sample(k / PHASES * period, speed) for k in range(PHASES)] for speed in SPEEDS]
+        offsets = np.array([[a for a, _ in row] for row in rows], np.float32)
+        pelvis = np.array([[p for _, p in row] for row in rows], np.float32)
+        return cls(np.asarray(SPEEDS, np.float32), offsets, pelvis)
 
     def offset(self, phase, speed, xp=np, elapsed=None):
         """(12,) rad at gait phase φ ∈ [0, 1) and commanded speed (m/s, clipped to the table),
         linear in both; × min(1, elapsed / RAMP_S) when `elapsed` (s into the episode, at the
         end of this control step) is given."""
-        table = xp.asarray(self.offsets)
-        n_speeds, n_phases = self.offsets.shape[:2]
+        out = self._lookup(self.offsets, phase, speed, xp)
+        if elapsed is None:
+            return out
+        return out * xp.clip(elapsed / RAMP_S, 0.0, 1.0)
+
+    def pelvis_pose(self, phase, speed, xp=np):
+        """(rise m, roll rad) of the pelvis the table's angles make at gait phase φ and
+        commanded speed, as `offset` interpolates them (0, 0 for a table without them)."""
+        if self.pelvis is None:
+            zero = xp.zeros_like(xp.asarray(phase, xp.float32))
+            return zero, zero
+        out = self._lookup(self.pelvis, phase, speed, xp)
+        return out[..., 0], out[..., 1]
+
+    def _lookup(self, values, phase, speed, xp):
+        table = xp.asarray(values)
+        n_speeds, n_phases = values.shape[:2]
         x = xp.mod(phase, 1.0) * n_phases
         i0 = xp.floor(x)
         w = x - i0
@@ -157,7 +221,4 @@ class Reference:
         def row(j):
             return table[j, i0] * (1.0 - w) + table[j, i1] * w
 
-        out = row(j0) * (1.0 - v) + row(j0 + 1) * v
-        if elapsed is None:
-            return out
-        return out * xp.clip(elapsed / RAMP_S, 0.0, 1.0)
+        return row(j0) * (1.0 - v) + row(j0 + 1) * v

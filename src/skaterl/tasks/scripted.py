@@ -1,18 +1,20 @@
 """Scripted skate motions scored by the `skate` task's own reward, to test the reward itself.
 
 Each motion is kinematic: the board rolls straight at a set speed, the pelvis rides along at
-the home height, the right sole stays on the deck and the left sole follows the motion's path
-in the pelvis frame; the leg angles come from the flat-foot stance IK (`specs.kinematics`).
-Every control step sets qpos/qvel in C MuJoCo and evaluates the sensors (`mj_forward`). A
-kinematic replay has no contact forces of its own, so the sole touch sensors read the motion's
-load: a planted left foot carries `LEFT_LOAD_SHARE` of the weight, a lifted one none, the right
-foot the rest. The servo targets (the action) are the joint angles themselves. The task's
-`score` turns the measurements into reward terms, exactly as in training.
+the home height (the push: in its own pose), the right sole stays on the deck and the left
+sole follows the motion's path in the pelvis frame; the leg angles come from the flat-foot
+stance IK (`specs.kinematics`). Every control step sets qpos/qvel in C MuJoCo and evaluates
+the sensors (`mj_forward`). A kinematic replay has no contact forces of its own, so the sole
+touch sensors read the motion's load: a planted left foot carries `LEFT_LOAD_SHARE` of the
+weight, a lifted one none, the right foot the rest. The servo targets (the action) are the
+joint angles themselves. The task's `score` turns the measurements into reward terms,
+exactly as in training.
 
     push   the paper's gait on the clock: 0.75 s planted (sweeping back at the board's speed),
            then a 1.0 s swing forward, 8 cm up (planted for less above 0.53 m/s, as the task's
-           `gait.push_window` says), the pelvis `gait.weight_shift` over towards the deck foot
-           while the left foot is up
+           `gait.push_window` says), the pelvis `gait.weight_shift` over towards the deck foot,
+           `gait.swing_roll` rolled over it and `gait.swing_rise` taller while the left foot
+           is up (`tasks.reference.pelvis_pose`)
     tap    what the first shipped policy did: 40 ms on the ground, 60 ms up 2 cm, all cycle
     scuff  the left foot dragged along the ground at the board's speed, lightly loaded
     lift   the left foot held 5 cm up: riding on one foot, never pushing
@@ -30,7 +32,7 @@ from skaterl.models import scene as scenes
 from skaterl.sim.base import Measurements
 from skaterl.specs import reemc
 from skaterl.specs import skateboard as board
-from skaterl.tasks.reference import LeftFoot, leg_angles, push_foot, weight_shift
+from skaterl.tasks.reference import LeftFoot, leg_angles, pelvis_pose, push_foot
 
 MOTIONS = ("push", "tap", "scuff", "lift", "stand")
 LEFT_LOAD_SHARE = 0.25      # of the weight on a planted push foot (the rider stays on the deck)
@@ -81,14 +83,18 @@ class Replay:
     def qpos(self, motion, t, speed):
         g = self.task.config.gait
         foot = left_foot(motion, t, speed, g.double_support, g.single_support, g.push_window)
-        shift = (weight_shift(t, speed, g.double_support, g.single_support, g.weight_shift,
-                              g.push_window) if motion == "push" else 0.0)
+        shift, rise, roll = (pelvis_pose(t, speed, g.double_support, g.single_support,
+                                         g.weight_shift, g.get("swing_rise", 0.0),
+                                         g.get("swing_roll", 0.0), g.push_window)
+                             if motion == "push" else (0.0, 0.0, 0.0))
         x = speed * t
         q = self.home.copy()
         q[0] += x
-        q[1] -= shift                  # the pelvis over towards the deck foot, soles in place
+        q[1] -= shift                  # the pelvis over towards the deck foot, soles in place,
+        q[2] += rise                   # taller and rolled over it (right side down)
+        q[3:7] = (np.cos(roll / 2), np.sin(roll / 2), 0.0, 0.0)
         q[self.deck_adr] += x
-        q[self.leg_adr] = leg_angles(self.stance, foot, shift)
+        q[self.leg_adr] = leg_angles(self.stance, foot, shift, rise, roll)
         q[self.wheel_adr] = x / board.DEFAULT.wheel_radius
         return q, foot
 

@@ -147,6 +147,16 @@ class Skate(Task):
         # rolled 2–3° towards the left foot and the left foot came down mid-swing carrying
         # 340–640 N (docs/reward_audit.md, "Where the weight is").
         config.gait.weight_shift = 0.04        # m
+        # (choice) On one leg the push reference also stands taller and rolls the pelvis over
+        # the deck foot once the left sole is off the ground (`tasks.reference.air_lift`), and
+        # `base_height` and `torso_tilt` score the pelvis against that pose. Held statically on
+        # the right foot at the home stance's 0.80 m (the deck top is 9 cm up, so its knee bends
+        # 80°), the right hip roll needs 94 % and the knee 86 % of their torque limits: no
+        # margin to balance with, and r19 fell with them pinned at their limits. 7 cm taller and
+        # rolled 0.15 rad, they need 56 % and 72 % (`bench/one_leg_torques.py`;
+        # docs/reward_audit.md, "On one leg").
+        config.gait.swing_rise = 0.07          # m
+        config.gait.swing_roll = 0.15          # rad, right side down
         config.command.lin_vel_x = (0.15, 1.05)   # m/s (skate paper: [0, 1]; ours covers the
                                                   # 0.2–1.0 m/s eval grid with a margin)
         config.command.lin_vel_y = (0.0, 0.0)
@@ -233,8 +243,13 @@ class Skate(Task):
         self.reference = None
         if self.reference_name == "push":
             g = config.gait
-            self.reference = reference.Reference.push(stance, g.double_support, g.single_support,
-                                                      self.push_window, g.weight_shift)
+            try:
+                self.reference = reference.Reference.push(
+                    stance, g.double_support, g.single_support, self.push_window,
+                    g.weight_shift, g.swing_rise, g.swing_roll)
+            except ValueError as e:   # the stance IK: a sole out of reach or a joint limit
+                task_config.fail("gait.swing_rise / gait.swing_roll",
+                                 (g.swing_rise, g.swing_roll), f"the push cannot reach: {e}")
 
     @classmethod
     def gait_schedule(cls, config) -> gait.GaitSchedule:
@@ -331,6 +346,12 @@ class Skate(Task):
         phase = gait.advance(info["phase"], self.dt, self.schedule.period, xp)
         elapsed = (info["task_steps"] + 1) * self.dt
         return self.reference.offset(phase, info["command"][0], xp, elapsed)
+
+    def pelvis_target(self, info, xp):
+        """The push's pelvis pose (rise m, roll rad) at the step's clock and command."""
+        if self.reference is None:
+            return super().pelvis_target(info, xp)
+        return self.reference.pelvis_pose(info["phase"], info["command"][0], xp)
 
     def swing_scale(self, info, xp):
         """The curriculum's scale × the left swing's stretch at the commanded speed (`reach`)."""

@@ -13,6 +13,7 @@ when called.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from typing import Any, Callable
 
 import numpy as np
@@ -115,6 +116,11 @@ class Step:
     def reward(self):
         return self.task.config.reward
 
+    @functools.cached_property
+    def pelvis(self):
+        """(rise m, roll rad) the reference motion asks of the pelvis (`Task.pelvis_target`)."""
+        return self.task.pelvis_target(self.info, frames._jnp())
+
 
 def walking_reward_terms() -> dict[str, RewardTerm]:
     """The walking paper's 17 terms (r1–r17) with its weights, in scoring order."""
@@ -133,7 +139,7 @@ def walking_reward_terms() -> dict[str, RewardTerm]:
         "torso_tilt_rate": RewardTerm(R.torso_tilt_rate, -0.1, lambda s: (
             s.readings.gyro_local,)),
         "torso_tilt": RewardTerm(R.torso_tilt, -10.0, lambda s: (
-            s.readings.roll, s.readings.pitch)),
+            s.readings.roll - s.pelvis[1], s.readings.pitch)),
         "torque": RewardTerm(R.torque, -0.0002, lambda s: (s.readings.actuator_force,)),
         "action_rate": RewardTerm(R.action_rate, -0.01, lambda s: (
             s.action, s.info["last_action"])),
@@ -157,7 +163,7 @@ def walking_reward_terms() -> dict[str, RewardTerm]:
         "head_over_base": RewardTerm(R.head_over_base, -2.0, lambda s: (
             s.readings.head_pos_world[:2], s.readings.base_pos[:2])),
         "base_height": RewardTerm(R.base_height, -100.0, lambda s: (
-            s.readings.base_pos[2], s.reward.base_height_target)),
+            s.readings.base_pos[2], s.reward.base_height_target + s.pelvis[0])),
     }
 
 
@@ -302,6 +308,11 @@ class Task:
         clock, command and `task_steps`, the control steps taken so far in the episode): the
         task's reference motion (`tasks.reference`); 0: none."""
         return 0.0
+
+    def pelvis_target(self, info: dict, xp):
+        """(rise m above `reward.base_height_target`, roll rad) of the pelvis that `base_height`
+        and `torso_tilt` score against at the step's clock: the reference motion's; 0, 0."""
+        return 0.0, 0.0
 
     def swing_scale(self, info: dict, xp):
         """The swing windows' length over the schedule's (`gait.swing_indicator`'s `scale`) this

@@ -1,0 +1,82 @@
+"""What standing on the deck foot alone asks of REEM-C's right leg: each joint's static torque as
+a share of its limit, in the push reference's mid-swing pose, with and without its rise and
+roll (`gait.swing_rise`, `gait.swing_roll`).
+
+The right sole stands flat on the deck top, the left one 6 cm up; both soles move sideways
+under the pelvis until the whole-body CoM is over the right sole (the only support), and the
+joint torques that hold the robot still on that sole come from the static balance
+τ = g(q) − Jᵀf, the sole's wrench f taking the free joint's share. No contact, no dynamics:
+the margin a balancing policy has left before its servos saturate.
+
+    python bench/one_leg_torques.py [--poses 0,0 0.07,0.15]
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import mujoco
+import numpy as np
+
+from skaterl.models import reemc as reemc_model
+from skaterl.models import scene as scenes
+from skaterl.specs import reemc
+from skaterl.tasks import reference
+
+LEFT_LIFT = 0.06    # m of the left sole above the ground
+
+
+def robot():
+    spec = mujoco.MjSpec()
+    reemc_model.add_reemc(spec.worldbody, spec)
+    reemc_model.weld_upper_body(spec)
+    return spec.compile()
+
+
+def one_leg(model, rise: float, roll: float) -> tuple[np.ndarray, np.ndarray]:
+    """(right leg's 6 joint angles in rad, |τ| / limit of each) for a pelvis `rise` m above the
+    home stance and rolled `roll` rad over the right foot, CoM over the right sole."""
+    data = mujoco.MjData(model)
+    stance = scenes.balanced_stance("skate")
+    names = reemc.LEG_JOINT_NAMES
+    qadr = [model.joint(n).qposadr[0] for n in names]
+    dadr = [model.joint(n).dofadr[0] for n in names]
+    sole = model.site(reemc.SOLE_SITES["right"]).id
+    shift = 0.0
+    for _ in range(10):   # the soles move under the pelvis until the CoM is over the right one
+        foot = reference.LeftFoot(0.0, stance.right_sole_height + LEFT_LIFT, 0.0)
+        q = reference.leg_angles(stance, foot, shift, rise, roll)
+        data.qpos[:] = 0.0
+        data.qpos[2] = stance.pelvis_height + rise
+        data.qpos[3:7] = (np.cos(roll / 2), np.sin(roll / 2), 0.0, 0.0)
+        data.qpos[qadr] = q
+        mujoco.mj_forward(model, data)
+        shift += data.subtree_com[1][1] - data.site_xpos[sole][1]
+    jac_pos, jac_rot = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    mujoco.mj_jacSite(model, data, jac_pos, jac_rot, sole)
+    jac = np.vstack([jac_pos, jac_rot])
+    wrench = np.linalg.solve(jac[:, :6].T, data.qfrc_bias[:6])
+    torque = data.qfrc_bias[dadr] - jac[:, dadr].T @ wrench
+    limit = model.actuator_forcerange[:, 1]
+    return q[6:], np.abs(torque[6:]) / limit[6:]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--poses", nargs="+", default=["0,0", "0.07,0.15"],
+                        help="rise m,roll rad of the pelvis (0,0: the home stance's height)")
+    args = parser.parse_args()
+    model = robot()
+    joints = ("hip yaw", "hip roll", "hip pitch", "knee", "ankle pitch", "ankle roll")
+    print("right leg on the deck alone, CoM over its sole: |τ| / limit (knee angle)")
+    print(f"{'rise m':>7} {'roll rad':>9} " + " ".join(f"{j:>11}" for j in joints)
+          + f" {'knee °':>7}")
+    for pose in args.poses:
+        rise, roll = (float(x) for x in pose.split(","))
+        q, share = one_leg(model, rise, roll)
+        print(f"{rise:7.2f} {roll:9.2f} " + " ".join(f"{s:11.2f}" for s in share)
+              + f" {np.degrees(q[3]):7.0f}")
+
+
+if __name__ == "__main__":
+    main()
