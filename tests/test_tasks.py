@@ -1,6 +1,8 @@
 """The walk and skate tasks: layout, rollouts, termination, NaN handling, randomisation, config."""
 
+import dataclasses
 import functools
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -427,6 +429,42 @@ def test_the_weight_shift_is_whole_in_the_air_gone_mid_plant_and_smooth():
     config.gait.weight_shift = 0.3
     with pytest.raises(ValueError, match=r"gait.weight_shift.*\[0, 0.11\] m"):
         tasks.make("skate", config)
+
+
+def test_on_one_leg_the_pelvis_is_scored_against_the_pushs_risen_and_rolled_pose():
+    """`base_height` and `torso_tilt` score the pelvis against the push reference's pose: the
+    scripted push, risen `gait.swing_rise` and rolled `gait.swing_roll` mid-swing and level at
+    the home height mid-plant, costs neither; scored against the level home stance (a config
+    from before the pose, which `tasks.config.PREDATED` gives 0 m and 0 rad), mid-swing it
+    pays the rise and the roll squared."""
+    from skaterl.tasks import scripted
+
+    g = tasks.default_config("skate").gait
+    assert (g.swing_rise, g.swing_roll) == pytest.approx((0.07, 0.15))
+    assert task_config.PREDATED["gait.swing_rise"] == task_config.PREDATED["gait.swing_roll"] == 0
+    now = tasks.make("skate", _quiet("skate"))
+    level = tasks.make("skate", _quiet("skate"))
+    level.task.reference = dataclasses.replace(level.task.reference, pelvis=None)
+    replay = scripted.Replay(now)
+    period, dt, speed = g.double_support + g.single_support, now.dt, 0.4
+    start = dict(now.reset(jax.random.PRNGKey(0)).info)
+
+    def terms(env, t):
+        m, action = replay.measurements("push", t, speed)
+        info = {**start, "phase": jnp.asarray((t - dt) / period),
+                "command": jnp.array([speed, 0.0, 0.0])}
+        readings, *_, scored, _ = env.score(m, action, info)
+        return readings, {k: float(scored[k]) for k in ("base_height", "torso_tilt")}
+
+    readings, swing = terms(now, g.double_support + g.single_support / 2)
+    assert float(readings.base_pos[2]) == pytest.approx(0.80 + g.swing_rise, abs=2e-3)
+    assert float(readings.roll) == pytest.approx(g.swing_roll, abs=2e-3)
+    assert swing["base_height"] < 1e-5 and swing["torso_tilt"] < 1e-5
+    _, plant = terms(now, g.double_support / 2)
+    assert plant["base_height"] < 1e-5 and plant["torso_tilt"] < 1e-5
+    _, against_level = terms(level, g.double_support + g.single_support / 2)
+    assert against_level["base_height"] == pytest.approx(g.swing_rise ** 2, rel=0.05)
+    assert against_level["torso_tilt"] == pytest.approx(g.swing_roll ** 2, rel=0.05)
 
 
 def test_above_the_legs_reach_the_push_foot_lands_later_and_the_clock_follows_it():
