@@ -13,13 +13,13 @@ import copy
 import dataclasses
 from pathlib import Path
 
-import ml_collections
 import mujoco
 import numpy as np
 
 from skaterl import EVAL_SPEEDS, tasks
 from skaterl.models import scene as scenes
 from skaterl.specs import reemc
+from skaterl.tasks import config as task_config
 from skaterl.tasks import gait
 from skaterl.tasks.task import SensorIndex
 
@@ -76,7 +76,9 @@ class Runner:
     def __post_init__(self):
         meta = self.policy.meta
         self.meta = meta
-        self.config = ml_collections.ConfigDict(meta["env_config"])
+        # completed with the keys the policy predates, as `skaterl eval` does
+        self.config = task_config.with_defaults(meta["env_config"],
+                                                tasks.default_config(meta["task"]))
         n = round(meta["ctrl_dt"] / self.sim_dt)
         if n < 1 or abs(n * self.sim_dt - meta["ctrl_dt"]) > 1e-9:
             raise ValueError(f"sim_dt = {self.sim_dt} s must divide the control step "

@@ -182,6 +182,7 @@ PREDATED = {
     "gait.push_window": "full",      # before `reach`: the paper's 0.75 s of contact
     "reward.scales.right_foot_placement": 0.0,   # before the term: not scored (its default)
     "gait.weight_shift": 0.0,        # before the weight shift: the pelvis between the feet
+    "swing_contact_ends_episode.enabled": False,   # before the rule: a touchdown only costs
     "gait.swing_rise": 0.0,          # before the swing's pelvis pose: level, at the home height
     "gait.swing_roll": 0.0,
     "reward.deck_tracking_average_s": 0.0,   # before the average: the instantaneous deck speed

@@ -171,6 +171,14 @@ class Skate(Task):
         # (the swing curriculum, `swing_start` < 1, shortened it for riders without one).
         config.curriculum = {"env_steps": (1_000_000, 12_000_000), "swing_start": 1.0,
                              "truck_stiffness_start": 20.0}
+        # (choice) In half the training episodes a left foot down deep in its swing ends the
+        # episode (`swing_contact_ends_episode`, training only). Charged through the reward,
+        # the swing touchdowns of r10–r15 (2.1–2.9 a cycle) never went; ending the episode took
+        # them away within 2M steps (r16), and in half the episodes it leaves a touchdown
+        # cheaper than a fall, so the rider still learns to catch itself (r19;
+        # docs/reward_audit.md, "r16–r19").
+        config.swing_contact_ends_episode.enabled = True
+        config.swing_contact_ends_episode.share = 0.5
         # (choice) The policy acts around the paper's push (`tasks.reference`: the left sole
         # planted and sweeping back for 0.75 s, then swung forward 8 cm up for 1.0 s, as joint
         # angles from the stance IK on the gait clock), with a smaller residual (0.2 rad).
