@@ -220,10 +220,13 @@ def test_shoves_change_the_base_velocity_when_switched_on():
     ({"sim_dt": -0.004}, "sim_dt"),
     ({"ctrl_dt": 0.021}, "whole number"),
     ({"episode_length": 0}, "episode_length"),
+    ({"gait.swing_rise": 0.2}, r"gait.swing_rise / gait.swing_roll = \(0.2, 0.15\): the push "
+                               r"cannot reach: left sole .* out of reach"),
 ])
 def test_bad_config_values_are_refused_by_name(change, message):
     config = tasks.default_config("skate")
-    config.update(change)
+    for key, value in change.items():
+        task_config.set_dotted(config, key, value)
     with pytest.raises(ValueError, match=message):
         tasks.make("skate", config)
 

@@ -1,12 +1,13 @@
 """The push as joint angles on the gait clock: a reference motion a policy acts around.
 
 The left sole's path over one cycle (`push_foot`), in the pelvis frame: planted while it sweeps
-back at the board's speed, then a swing forward 8 cm up; the right sole stays on the deck. The
-sole is planted for the whole double support (window `full`, the paper's clock) or, with window
+back at the board's speed, then a swing forward 8 cm up; the right sole stays on the deck, and
+while the left foot is up the pelvis leans over it, taller (`pelvis_pose`). The left sole is
+planted for the whole double support (window `full`, the paper's clock) or, with window
 `reach`, only as long as REEM-C's legs can keep up with the board (`contact_time`). The
 flat-foot stance IK (`specs.kinematics`) turns it into the 12 leg angles, tabulated once over
-phase and commanded speed (`Reference.push`). A task with
-`config.reference = "push"` sets its servo targets to
+phase and commanded speed (`Reference.push`). A task with `config.reference = "push"` sets its
+servo targets to
 
     q* = clip(q_default + reference(φ', ẋ_cmd) + action_scale · a, joint limits)
 
@@ -94,13 +95,8 @@ def weight_shift(t: float, speed: float, double_support: float, single_support: 
     landing = double_support - float(contact_time(speed, double_support, window))
     if not landing <= phase < double_support:
         return size
-
-    def ease(u):
-        u = min(max(u, 0.0), 1.0)
-        return u * u * (3.0 - 2.0 * u)
-
-    planted = min(ease((phase - landing) / SHIFT_EASE_S),
-                  ease((double_support - phase) / SHIFT_EASE_S))
+    planted = min(_smoothstep((phase - landing) / SHIFT_EASE_S),
+                  _smoothstep((double_support - phase) / SHIFT_EASE_S))
     return size * (1.0 - planted)
 
 
@@ -116,12 +112,12 @@ def air_lift(t: float, speed: float, double_support: float, single_support: floa
         return 0.0
     since_lift = (phase - double_support) % period
     until_landing = (landing - phase) % period
+    return min(_smoothstep(since_lift / LIFT_EASE_S), _smoothstep(until_landing / LIFT_EASE_S))
 
-    def ease(u):
-        u = min(max(u, 0.0), 1.0)
-        return u * u * (3.0 - 2.0 * u)
 
-    return min(ease(since_lift / LIFT_EASE_S), ease(until_landing / LIFT_EASE_S))
+def _smoothstep(u: float) -> float:
+    u = min(max(u, 0.0), 1.0)
+    return u * u * (3.0 - 2.0 * u)
 
 
 def pelvis_pose(t: float, speed: float, double_support: float, single_support: float,
@@ -144,14 +140,13 @@ def leg_angles(stance: kinematics.Stance, foot: LeftFoot, shift: float = 0.0,
              "right": (stance.right_sole_xy[0], stance.right_sole_xy[1] + shift,
                        stance.right_sole_height)}
     c, s = np.cos(roll), np.sin(roll)
-    angles = []
-    for side in ("left", "right"):      # PAL order: the left leg's six, then the right's
-        x, y, height = soles[side]
+    angles = {}
+    for side, (x, y, height) in soles.items():     # into the rolled pelvis's frame
         z = height - stance.pelvis_height - rise
-        angles.append(kinematics.leg_ik_flat_foot(side, (x, c * y + s * z, -s * y + c * z),
-                                                  sole_roll=-roll))
-    assert reemc.LEG_JOINT_NAMES[0].startswith("leg_left")
-    return np.concatenate(angles)
+        q = kinematics.leg_ik_flat_foot(side, (x, c * y + s * z, -s * y + c * z),
+                                        sole_roll=-roll)
+        angles.update({f"leg_{side}_{i + 1}_joint": v for i, v in enumerate(q)})
+    return np.array([angles[n] for n in reemc.LEG_JOINT_NAMES])
 
 
 @dataclasses.dataclass(frozen=True)
