@@ -1,0 +1,84 @@
+"""How a skate policy falls: for each deterministic eval episode that ends early, the last
+`--before` seconds, sampled every 0.1 s: the pelvis beside the deck, the deck's roll, the left
+foot against the clock, and the deck foot's knee and hip-roll torques against their limits.
+
+    python bench/fall_trace.py RUN_OR_POLICY [--speed 0.4] [--episodes 8] [--seed 7]
+
+Columns: t (s), swing (1: the clock's swing), left (1: the left foot on the ground), lat (m of
+the pelvis left of the deck's centre line), roll (° of the deck, + its right edge down), knee and
+hip roll (the right leg's torque, N·m, and its limit).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from skaterl.deploy import policy as policies
+from skaterl.eval import evaluate
+from skaterl.tasks import metrics
+
+JOINTS = ("leg_right_4_joint", "leg_right_2_joint")     # the deck foot's knee and hip roll
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("source", type=Path, help="run folder or policy folder")
+    parser.add_argument("--speed", type=float, default=0.4)
+    parser.add_argument("--episodes", type=int, default=8)
+    parser.add_argument("--seconds", type=float, default=20.0)
+    parser.add_argument("--before", type=float, default=0.6, help="s before the fall")
+    parser.add_argument("--seed", type=int, default=7)
+    args = parser.parse_args()
+    pol = policies.load(args.source)
+    config = evaluate.eval_config(pol, args.seconds, {})
+    n = args.episodes
+    env = evaluate.make_env(pol.meta["task"], config, {}, n, "cpu")
+    model = env.model
+    sensor = np.array([model.sensor(f"{j.removesuffix('_joint')}_force").adr[0] for j in JOINTS])
+    limit = [model.actuator_forcerange[model.actuator(j.removesuffix("_joint")).id, 1]
+             for j in JOINTS]
+    command = jnp.zeros((n, 3)).at[:, 0].set(args.speed)
+    act = jax.vmap(lambda obs: pol.act(obs, jnp))
+
+    @jax.jit
+    def rollout(key):
+        state = jax.vmap(env.reset)(jax.random.split(key, n), command)
+
+        def step(state, _):
+            state = jax.vmap(env.step)(state, act(state.obs))
+            torque = state.pipeline_state.measurements.sensordata[:, sensor]
+            return state, (state.metrics, torque)
+
+        return jax.lax.scan(step, state, None, length=config.episode_length)[1]
+
+    records, torque = jax.device_get(rollout(jax.random.PRNGKey(args.seed)))
+    rec = {k: np.asarray(v).T for k, v in records.items()}           # (worlds, steps)
+    torque = np.asarray(torque).transpose(1, 0, 2)                   # (worlds, steps, 2)
+    alive, _ = metrics.alive_mask(rec["terminated"])
+    dt = env.dt
+    every = max(1, int(round(0.1 / dt)))
+    print(f"{args.source}: {args.speed:.2f} m/s, {n} episodes of {args.seconds:.0f} s, "
+          f"knee limit {limit[0]:.0f} N·m, hip roll {limit[1]:.0f} N·m")
+    for w in range(n):
+        up = int(alive[w].sum())
+        if up == alive.shape[1]:
+            print(f"\nepisode {w}: up all {args.seconds:.0f} s")
+            continue
+        print(f"\nepisode {w}: fell at {up * dt:.2f} s")
+        print(f"{'t':>7} {'swing':>5} {'left':>4} {'lat m':>6} {'roll °':>7} {'knee':>6} "
+              f"{'hip roll':>8}")
+        for i in range(max(0, up - int(round(args.before / dt))), up + 1, every):
+            lat = rec["base_y"][w, i] - rec["deck_y"][w, i]
+            print(f"{i * dt:7.2f} {int(rec['left_swing'][w, i] > 0):5d} "
+                  f"{int(rec['left_foot_contact'][w, i] > 0.5):4d} {lat:+6.2f} "
+                  f"{np.degrees(rec['deck_roll'][w, i]):+7.1f} {torque[w, i, 0]:+6.0f} "
+                  f"{torque[w, i, 1]:+8.0f}")
+
+
+if __name__ == "__main__":
+    main()
