@@ -220,8 +220,8 @@ def test_shoves_change_the_base_velocity_when_switched_on():
     ({"sim_dt": -0.004}, "sim_dt"),
     ({"ctrl_dt": 0.021}, "whole number"),
     ({"episode_length": 0}, "episode_length"),
-    ({"gait.swing_rise": 0.2}, r"gait.swing_rise / gait.swing_roll = \(0.2, 0.15\): the push "
-                               r"cannot reach: left sole .* out of reach"),
+    ({"gait.swing_rise": 0.2}, r"gait.weight_shift / swing_rise / swing_roll = \(0.04, 0.2, "
+                               r"0.15\): the push cannot reach: left sole .* out of reach"),
 ])
 def test_bad_config_values_are_refused_by_name(change, message):
     config = tasks.default_config("skate")

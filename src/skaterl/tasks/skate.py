@@ -256,8 +256,9 @@ class Skate(Task):
                     stance, g.double_support, g.single_support, self.push_window,
                     g.weight_shift, g.swing_rise, g.swing_roll)
             except ValueError as e:   # the stance IK: a sole out of reach or a joint limit
-                task_config.fail("gait.swing_rise / gait.swing_roll",
-                                 (g.swing_rise, g.swing_roll), f"the push cannot reach: {e}")
+                task_config.fail("gait.weight_shift / swing_rise / swing_roll",
+                                 (g.weight_shift, g.swing_rise, g.swing_roll),
+                                 f"the push cannot reach: {e}")
 
     @classmethod
     def gait_schedule(cls, config) -> gait.GaitSchedule:
