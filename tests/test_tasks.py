@@ -470,6 +470,27 @@ def test_on_one_leg_the_pelvis_is_scored_against_the_pushs_risen_and_rolled_pose
     assert against_level["torso_tilt"] == pytest.approx(g.swing_roll ** 2, rel=0.05)
 
 
+def test_the_swings_pelvis_pose_leaves_the_deck_foot_torque_to_balance_with():
+    """Why the push rises and rolls on one leg (`bench/one_leg_torques.py`): standing still on
+    the deck foot alone at the home stance's height takes over 90 % of the right hip roll's
+    torque limit and over 80 % of the knee's; in the default swing pose neither needs 75 %."""
+    import importlib.util
+    import pathlib
+
+    path = pathlib.Path(__file__).parents[1] / "bench/one_leg_torques.py"
+    spec = importlib.util.spec_from_file_location("one_leg_torques", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    g = tasks.default_config("skate").gait
+    model = bench.robot()
+    _, level = bench.one_leg(model, 0.0, 0.0)
+    _, posed = bench.one_leg(model, g.swing_rise, g.swing_roll)
+    hip_roll, knee = 1, 3
+    assert level[hip_roll] > 0.9 and level[knee] > 0.8, level
+    assert posed[hip_roll] < 0.75 and posed[knee] < 0.75, posed
+    assert posed.max() < 0.75
+
+
 def test_above_the_legs_reach_the_push_foot_lands_later_and_the_clock_follows_it():
     """`reach`: up to 2·MAX_STROKE / 0.75 s the paper's push; faster, the left sole lands when a
     stroke of ±MAX_STROKE is left before the double support ends, planted at the board's speed,
