@@ -14,12 +14,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import jax
-import jax.numpy as jnp
 import numpy as np
+import rollouts
 
 from skaterl.deploy import policy as policies
-from skaterl.eval import evaluate
 from skaterl.tasks import metrics
 
 JOINTS = ("leg_right_4_joint", "leg_right_2_joint")     # the deck foot's knee and hip roll
@@ -35,30 +33,10 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=7)
     args = parser.parse_args()
     pol = policies.load(args.source)
-    config = evaluate.eval_config(pol, args.seconds, {})
+    env, rec, _, torque = rollouts.rollout(pol, args.speed, args.episodes, args.seconds,
+                                           args.seed, JOINTS)
     n = args.episodes
-    env = evaluate.make_env(pol.meta["task"], config, {}, n, "cpu")
-    model = env.model
-    sensor = np.array([model.sensor(f"{j.removesuffix('_joint')}_force").adr[0] for j in JOINTS])
-    limit = [model.actuator_forcerange[model.actuator(j.removesuffix("_joint")).id, 1]
-             for j in JOINTS]
-    command = jnp.zeros((n, 3)).at[:, 0].set(args.speed)
-    act = jax.vmap(lambda obs: pol.act(obs, jnp))
-
-    @jax.jit
-    def rollout(key):
-        state = jax.vmap(env.reset)(jax.random.split(key, n), command)
-
-        def step(state, _):
-            state = jax.vmap(env.step)(state, act(state.obs))
-            torque = state.pipeline_state.measurements.sensordata[:, sensor]
-            return state, (state.metrics, torque)
-
-        return jax.lax.scan(step, state, None, length=config.episode_length)[1]
-
-    records, torque = jax.device_get(rollout(jax.random.PRNGKey(args.seed)))
-    rec = {k: np.asarray(v).T for k, v in records.items()}           # (worlds, steps)
-    torque = np.asarray(torque).transpose(1, 0, 2)                   # (worlds, steps, 2)
+    limit = [rollouts.torque_limit(env.model, j) for j in JOINTS]
     alive, _ = metrics.alive_mask(rec["terminated"])
     dt = env.dt
     every = max(1, int(round(0.1 / dt)))

@@ -15,12 +15,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import jax
-import jax.numpy as jnp
 import numpy as np
+import rollouts
 
 from skaterl.deploy import policy as policies
-from skaterl.eval import evaluate
+from skaterl.tasks import metrics
 
 AT_LIMIT = 0.97     # of the torque limit counts as saturated
 
@@ -34,39 +33,20 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     pol = policies.load(args.source)
-    config = evaluate.eval_config(pol, args.seconds, {})
-    n = args.episodes
-    env = evaluate.make_env(pol.meta["task"], config, {}, n, "cpu")
     names = pol.meta["joint_names"]
-    torque_idx = np.array([env.model.sensor(f"{j.removesuffix('_joint')}_force").adr[0]
-                           for j in names])
-    limit = np.array([env.model.actuator_forcerange[env.model.actuator(
-        j.removesuffix("_joint")).id, 1] for j in names])
+    env, rec, action, torque = rollouts.rollout(pol, args.speed, args.episodes, args.seconds,
+                                                args.seed, names)
+    n = args.episodes
+    limit = np.array([rollouts.torque_limit(env.model, j) for j in names])
     kp = np.array([env.model.actuator_gainprm[env.model.actuator(
         j.removesuffix("_joint")).id, 0] for j in names])
-    command = jnp.zeros((n, 3)).at[:, 0].set(args.speed)
-    act = jax.vmap(lambda obs: pol.act(obs, jnp))
-
-    @jax.jit
-    def rollout(key):
-        state = jax.vmap(env.reset)(jax.random.split(key, n), command)
-
-        def step(state, _):
-            action = act(state.obs)
-            state = jax.vmap(env.step)(state, action)
-            torque = state.pipeline_state.measurements.sensordata[:, torque_idx]
-            return state, (action, torque, state.metrics["terminated"])
-
-        return jax.lax.scan(step, state, None, length=config.episode_length)[1]
-
-    action, torque, terminated = (np.asarray(x) for x in
-                                  jax.device_get(rollout(jax.random.PRNGKey(args.seed))))
-    up = np.cumsum(terminated, axis=0) == 0                 # (steps, worlds) before a fall
-    both = up[1:] & up[:-1]
-    jump = np.abs(np.diff(action, axis=0))[both] * config.action_scale   # rad per step
+    action_scale = pol.meta["action_scale"]
+    up = metrics.alive_mask(rec["terminated"])[0] > 0     # (worlds, steps) up to the fall
+    both = up[:, 1:] & up[:, :-1]
+    jump = np.abs(np.diff(action, axis=1))[both] * action_scale   # rad per step
     share = np.abs(torque[up]) / limit
     print(f"{args.source}: {args.speed:.2f} m/s, {n} episodes, {up.mean() * args.seconds:.1f} s "
-          f"up on average; action scale {config.action_scale} rad, servo kp "
+          f"up on average; action scale {action_scale} rad, servo kp "
           f"{kp.min():.0f}–{kp.max():.0f} N·m/rad")
     print(f"{'joint':>18} {'at limit':>9} {'|τ|/limit':>10} {'target jump rad/step':>21} "
           f"{'= N·m at kp':>12}")
