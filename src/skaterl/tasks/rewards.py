@@ -10,8 +10,22 @@ yaw.
 
 from __future__ import annotations
 
-import jax
-import jax.numpy as jnp
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import jax
+
+
+class _JaxNumpy:
+    """`jax.numpy`, imported when the first term is scored: the task's term tables name these
+    functions, and `skaterl deploy-sim` builds a task's defaults on a machine without JAX."""
+
+    def __getattr__(self, name):
+        import jax.numpy
+        return getattr(jax.numpy, name)
+
+
+jnp = _JaxNumpy()
 
 
 # -- walking paper ------------------------------------------------------------------------

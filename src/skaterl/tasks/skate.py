@@ -27,7 +27,6 @@ from skaterl.tasks.task import ObsPart, RewardTerm, Task, walking_reward_terms
 def _skate_terms() -> dict[str, RewardTerm]:
     """The deck terms (the paper gives no weights or σ for its five terms), in scoring order."""
     from skaterl.tasks import rewards as R   # jax.numpy: only the JAX environment scores
-    import jax.numpy as jnp
 
     return {
         # (choice) as the walking velocity term r1 it mirrors; skateboarding r1
@@ -44,8 +43,8 @@ def _skate_terms() -> dict[str, RewardTerm]:
         # (both follow the swing's length: the `reach` window and the swing curriculum)
         "left_foot_air_time": RewardTerm(R.foot_air_time, 10.0, lambda s: (
             s.info["in_contact"][0], s.in_contact[0], s.info["air_steps"][0], s.task.dt,
-            s.reward.air_time.threshold * s.task.swing_scale(s.info, jnp),
-            s.reward.air_time.cap * s.task.swing_scale(s.info, jnp))),
+            s.reward.air_time.threshold * s.task.swing_scale(s.info, frames._jnp()),
+            s.reward.air_time.cap * s.task.swing_scale(s.info, frames._jnp()))),
         # (choice) ≈ the 0.4 m/s ride worth one stance score
         "right_foot_speed_on_deck": RewardTerm(R.right_foot_speed_on_deck, 0.5, lambda s: (
             s.readings.sole_linvel[1], s.info["on_deck"], s.reward.right_foot_speed_cap)),
@@ -64,7 +63,7 @@ def _skate_terms() -> dict[str, RewardTerm]:
         "right_foot_placement": RewardTerm(R.right_foot_off_placement, 0.0, lambda s: (
             frames.in_deck_frame(s.readings.sole_pos[1], s.readings.task["deck_pos"],
                                  s.readings.task["deck_quat"])[:2],
-            jnp.asarray(s.task.right_foot_placement))),
+            frames._jnp().asarray(s.task.right_foot_placement))),
         # (choice) r5's falls from 0.6 m/s up ended a slow lean: over ~10 s the deck's roll
         # crept from +0.4° to +2–5° (2 s means), the board turned 5–8° right and the rider
         # went over the deck side, a fall no term saw until its last 2 s. At −100 (3° costs
@@ -73,7 +72,7 @@ def _skate_terms() -> dict[str, RewardTerm]:
         # of 20 s episodes at 0.2–1.0 m/s; the shipped r10 descends from it); r6, r5 trained as
         # long without it, held 0.19–0.82 and 4–40°/10 m (docs/reward_audit.md, "r6 and r7").
         "deck_roll": RewardTerm(R.deck_roll, -100.0, lambda s: (
-            roll_pitch_yaw(s.readings.task["deck_quat"], jnp)[0],)),
+            roll_pitch_yaw(s.readings.task["deck_quat"], frames._jnp())[0],)),
         # (choice) Off by default. The shipped r10 stands 58–61 % of its weight on the left foot
         # while it pushes, and its swing touchdowns carry 51–58 %: there the deck slows at
         # 1.3–1.6 m/s², against 0.07–0.17 m/s² with the foot up (0.4 and 0.8 m/s; the force
