@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from skaterl.tasks.frames import _jnp
+
 if TYPE_CHECKING:
     import jax
 
@@ -21,8 +23,7 @@ class _JaxNumpy:
     functions, and `skaterl deploy-sim` builds a task's defaults on a machine without JAX."""
 
     def __getattr__(self, name):
-        import jax.numpy
-        return getattr(jax.numpy, name)
+        return getattr(_jnp(), name)
 
 
 jnp = _JaxNumpy()
