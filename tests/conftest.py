@@ -1,8 +1,11 @@
 """Shared fixtures: scenes and one smoke training run, built once per session. Rendering picks
 its OpenGL backend itself when a test first renders (skaterl.view.render.gl_backend)."""
 
+import fcntl
+import json
 import math
 import os
+from pathlib import Path
 
 # The tests compile far more than they run (MJX's step alone is over a third of the suite): XLA's
 # backend optimisation level 0 compiles the skate scene's MJX step a third faster here (94 → 63 s)
@@ -50,10 +53,25 @@ def rng():
 
 
 @pytest.fixture(scope="session")
-def smoke_run(tmp_path_factory):
-    """One `smoke`-preset skate run (4 iterations, evaluations at 2 and 4), shared by tests."""
+def smoke_run(tmp_path_factory, worker_id):
+    """One `smoke`-preset skate run (4 iterations, evaluations at 2 and 4), shared by tests and,
+    under pytest-xdist, by its workers: the first to ask trains it (about a minute) while the
+    others wait on a lock, then read it from the folder they share."""
     from skaterl import train
-    config = train.make_config("skate", "smoke")
-    config.run.runs_dir = str(tmp_path_factory.mktemp("runs"))
-    config.run.name = "smoke"
-    return train.train(config, progress=False)
+    from skaterl.train.run import RunResult
+    shared = tmp_path_factory.getbasetemp()
+    if worker_id != "master":
+        shared = shared.parent                  # the session's folder above the workers' own
+    done = shared / "smoke-run.json"
+    with open(shared / "smoke-run.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not done.is_file():
+            config = train.make_config("skate", "smoke")
+            config.run.runs_dir = str(shared / "smoke-runs")
+            config.run.name = "smoke"
+            result = train.train(config, progress=False)
+            done.write_text(json.dumps({"run_dir": str(result.run_dir),
+                                        "iteration": result.iteration,
+                                        "finished": result.finished}))
+    saved = json.loads(done.read_text())
+    return RunResult(Path(saved["run_dir"]), saved["iteration"], saved["finished"])

@@ -117,6 +117,7 @@ def _assert_agree(model, reference, other):
     assert np.mean(support_errors) < 0.2 * weight
 
 
+@pytest.mark.xdist_group("mjx-step")          # one worker compiles MJX's step for both
 def test_cpu_and_mjx_agree_for_the_first_40_physics_steps(model, mjx_backend, cpu_trajectory):
     mjx_trajectory = _rollout(mjx_backend, model, _controls(model))
     _assert_agree(model, cpu_trajectory, mjx_trajectory)
@@ -192,6 +193,7 @@ def test_warp_flags_worlds_that_lose_constraints_to_small_buffers(model, sizes):
     assert np.asarray(trajectory[0].diverged).all()
 
 
+@pytest.mark.xdist_group("mjx-step")
 @pytest.mark.parametrize("name", ("cpu", "mjx"))
 def test_a_diverged_world_is_flagged_and_does_not_poison_the_batch(name, model, mjx_backend):
     backend = mjx_backend if name == "mjx" else sim.make_backend("cpu", model, N_SUBSTEPS)
@@ -201,9 +203,10 @@ def test_a_diverged_world_is_flagged_and_does_not_poison_the_batch(name, model, 
     qvel[1, 6] = np.nan                                      # one world's state is broken
     ctrl = jnp.tile(jnp.asarray(key.ctrl), (N_WORLDS, 1))
     init, step = _jitted(backend)
-    state = init(jnp.asarray(qpos), jnp.asarray(qvel), ctrl)
+    # The arguments of `_rollout`'s calls (no params), so that MJX's compiled step is reused.
+    state = init(jnp.asarray(qpos), jnp.asarray(qvel), ctrl, None)
     for _ in range(3):
-        state = step(state, ctrl)
+        state = step(state, ctrl, None)
     diverged = np.asarray(state.diverged)
     assert diverged.tolist() == [False, True, False]
     healthy = np.asarray(state.measurements.qpos)[[0, 2]]

@@ -61,12 +61,15 @@ def test_train_bench_splits_an_iteration_into_physics_and_the_rest(tmp_path):
     shares = result["time_shares"]
     rates = result["env_steps_per_s"]
     assert set(rates) == {"physics", "task", "collect", "ppo"}
-    # An iteration acts and then learns: slower per env step than acting alone or physics alone.
-    assert rates["ppo"] < rates["collect"] and rates["ppo"] < rates["physics"]
-    assert 0 < shares["physics at the held-pose rate"] < 1
-    assert result["physics_inside_ppo_steps_per_s"] > result["env_steps_per_s"]["ppo"]
-    assert 0 < result["ppo_over_physics_inside_ppo"] < 1
+    assert all(rate > 0 for rate in rates.values())
+    # The rates are timed separately, so how they compare is the bench's finding, not a fact to
+    # assert: on a busy machine one iteration can time faster than the collection alone. What
+    # holds by construction: the shares split one PPO iteration's time, and the physics inside
+    # PPO is part of that iteration.
     assert "physics: the policy's states cost more" in shares
+    assert sum(shares.values()) == pytest.approx(1.0)
+    assert result["physics_inside_ppo_steps_per_s"] > rates["ppo"]
+    assert 0 < result["ppo_over_physics_inside_ppo"] < 1
 
 
 def test_small_batches_are_timed_over_enough_physics_steps():

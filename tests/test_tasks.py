@@ -240,7 +240,9 @@ def test_unknown_reward_term_and_task_are_refused():
         tasks.make("fly")
 
 
-@pytest.mark.parametrize("name", ["walk", "skate"])
+# Skate's MJX step (over three minutes to compile here) is compiled and trained on, with its
+# randomisation, by tests/test_train.py::test_smoke_preset_trains_on_mjx.
+@pytest.mark.parametrize("name", ["walk"])
 def test_one_jitted_batched_step_runs_on_mjx_with_randomisation(name):
     env = tasks.make(name, backend="mjx")
     keys = jax.random.split(jax.random.PRNGKey(0), 2)
