@@ -436,6 +436,61 @@ def test_the_weight_shift_is_whole_in_the_air_gone_mid_plant_and_smooth():
         tasks.make("skate", config)
 
 
+def test_a_weight_shift_over_the_deck_foot_is_cut_where_the_left_leg_cannot_reach():
+    """`gait.weight_shift` may stand the pelvis right over the deck foot (half the soles'
+    gap): the push then keeps it mid-swing at every speed, where the pose's CoM stands over
+    the deck sole, and cuts it only where the left sole, far behind on the ground at the end
+    of a long stroke, is out of reach; the cut eases in and out no faster than the shift
+    itself. A shift the legs reach throughout (the default) is never cut."""
+    import importlib.util
+    import pathlib
+
+    from skaterl.models import scene as scenes
+    from skaterl.tasks import reference
+
+    g = tasks.default_config("skate").gait
+    ds, ss = g.double_support, g.single_support
+    stance = scenes.balanced_stance("skate")
+    over = (stance.left_sole_xy[1] - stance.right_sole_xy[1]) / 2
+    assert over == pytest.approx(0.11)
+    times = np.linspace(0.0, ds + ss, 351, endpoint=False)
+    for window in reference.WINDOWS:
+        for speed in (0.2, 0.6, 1.0):
+            def pose(t, shift):
+                return reference.push_pose(stance, t, speed, ds, ss, shift, g.swing_rise,
+                                           g.swing_roll, window)
+
+            eased = [reference.pelvis_pose(t, speed, ds, ss, over, g.swing_rise, g.swing_roll,
+                                           window)[0] for t in times]
+            shifts = np.array([pose(t, over)[1] for t in times])
+            assert np.all(shifts <= np.array(eased) + 1e-9)
+            assert pose(ds + ss / 2, over)[1] == pytest.approx(over)
+            for t, shift in zip(times, shifts):              # every sample is reachable
+                foot, _, rise, roll = pose(t, over)
+                reference.leg_angles(stance, foot, shift, rise, roll)
+            slope = np.abs(np.diff(shifts)) / np.diff(times)
+            assert slope.max() <= 1.5 * over / reference.SHIFT_EASE_S * 1.05
+            assert [pose(t, g.weight_shift)[1] for t in times] == pytest.approx(
+                [reference.pelvis_pose(t, speed, ds, ss, g.weight_shift, g.swing_rise,
+                                       g.swing_roll, window)[0] for t in times])
+    cut = reference.push_pose(stance, ds, 1.0, ds, ss, over, g.swing_rise, g.swing_roll,
+                              "full")[1]
+    assert 0.04 < cut < over - 0.02                          # at the lift, 0.2 m behind
+    with pytest.raises(ValueError, match="out of reach"):
+        reference.leg_angles(stance, reference.push_foot(ds, 1.0, ds, ss), over, 0.0,
+                             g.swing_roll)
+    path = pathlib.Path(__file__).parents[1] / "bench/one_leg_torques.py"
+    spec = importlib.util.spec_from_file_location("one_leg_torques", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    model = bench.robot()
+    assert bench.com_beside_sole(model, g.swing_rise, g.swing_roll, g.weight_shift) > 0.05
+    assert abs(bench.com_beside_sole(model, g.swing_rise, g.swing_roll, over)) < 0.02
+    config = _quiet("skate")
+    config.gait.weight_shift = over
+    assert tasks.make("skate", config).task.reference is not None
+
+
 def test_on_one_leg_the_pelvis_is_scored_against_the_pushs_risen_and_rolled_pose():
     """`base_height` and `torso_tilt` score the pelvis against the push reference's pose: the
     scripted push, risen `gait.swing_rise` and rolled `gait.swing_roll` mid-swing and level at

@@ -28,10 +28,6 @@ from skaterl.tasks import config as task_config
 
 
 def eval_config(policy: Policy, seconds: float, conditions: dict) -> ml_collections.ConfigDict:
-    unknown = sorted(set(conditions) - set(EVAL_CONDITIONS))
-    if unknown:
-        raise ValueError(f"unknown eval condition {unknown[0]!r}; choose from "
-                         f"{', '.join(EVAL_CONDITIONS)}")
     config = task_config.disable_randomness(task_config.with_defaults(
         policy.meta["env_config"], tasks.default_config(policy.meta["task"])))
     config.episode_length = int(round(seconds / config.ctrl_dt))
@@ -40,6 +36,15 @@ def eval_config(policy: Policy, seconds: float, conditions: dict) -> ml_collecti
     config.swing_contact_ends_episode.enabled = False   # a training rule: the ride shows
     if "heading" in config:
         config.heading.target_offset = (0.0, 0.0)    # hold the start heading: drift shows
+    return with_conditions(config, conditions)
+
+
+def with_conditions(config, conditions: dict) -> ml_collections.ConfigDict:
+    """`config` (randomness off) with each eval condition held at its value."""
+    unknown = sorted(set(conditions) - set(EVAL_CONDITIONS))
+    if unknown:
+        raise ValueError(f"unknown eval condition {unknown[0]!r}; choose from "
+                         f"{', '.join(EVAL_CONDITIONS)}")
     dr = config.domain_randomization
     if "friction" in conditions or "grip" in conditions:
         dr.friction.enabled = True

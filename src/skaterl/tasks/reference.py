@@ -22,6 +22,7 @@ The table is plain numpy; `offset` runs with numpy or jax.numpy (`xp`).
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 
@@ -129,6 +130,74 @@ def pelvis_pose(t: float, speed: float, double_support: float, single_support: f
     return over * shift, lift * rise, over * roll
 
 
+def push_pose(stance: kinematics.Stance, t: float, speed: float, double_support: float,
+              single_support: float, shift: float, rise: float, roll: float,
+              window: str = "full") -> tuple[LeftFoot, float, float, float]:
+    """The push at time t (s): the left sole as `push_foot` puts it, and the pelvis's (shift,
+    rise, roll) as `pelvis_pose` eases them, the shift cut to what the left leg reaches. A shift
+    that stands the pelvis over the deck foot (`gait.weight_shift` up to half the soles' gap)
+    is out of the left leg's reach near the end of a long stroke, its sole ~0.2 m behind and
+    still on the ground. There the pelvis stands as far over as that leg allows, and the cut
+    comes and goes no faster than the weight shift's own ease (`SHIFT_EASE_S`), so the pelvis
+    does not jerk sideways as the sole lifts. Raises ValueError where the pose is out of reach
+    even without a shift."""
+    period = double_support + single_support
+    foot = push_foot(t, speed, double_support, single_support, window=window)
+    moved, up, rolled = pelvis_pose(t, speed, double_support, single_support, shift, rise,
+                                    roll, window)
+    if shift > 0.0:
+        cut = _shift_cut(stance, float(speed), double_support, single_support, float(shift),
+                         float(rise), float(roll), window)
+        if cut.any():
+            moved -= float(np.interp(t % period, np.linspace(0.0, period, PHASES + 1),
+                                     np.append(cut, cut[0])))
+            moved = _reachable(stance, foot, max(moved, 0.0), up, rolled)
+    return foot, moved, up, rolled
+
+
+@functools.lru_cache(maxsize=64)
+def _shift_cut(stance, speed, double_support, single_support, shift, rise, roll,
+               window) -> np.ndarray:
+    """How much (m) of the pelvis's shift, as `pelvis_pose` eases it, is cut at each of
+    PHASES samples of a cycle: to the left leg's reach, and then to a slope of at most the
+    ease's steepest, 1.5 · shift / SHIFT_EASE_S (a smoothstep's). 0 where the legs reach."""
+    period = double_support + single_support
+    times = np.arange(PHASES) / PHASES * period
+    eased, reached = [], []
+    for t in times:
+        foot = push_foot(t, speed, double_support, single_support, window=window)
+        moved, up, rolled = pelvis_pose(t, speed, double_support, single_support, shift, rise,
+                                        roll, window)
+        eased.append(moved)
+        reached.append(_reachable(stance, foot, moved, up, rolled))
+    eased, reached = np.asarray(eased), np.asarray(reached)
+    if np.array_equal(eased, reached):
+        return np.zeros(PHASES)
+    gap = np.abs(times[:, None] - times[None, :])
+    gap = np.minimum(gap, period - gap)                  # the cycle wraps
+    limited = np.min(reached[None, :] + 1.5 * shift / SHIFT_EASE_S * gap, axis=1)
+    return np.maximum(eased - np.minimum(eased, limited), 0.0)
+
+
+def _reachable(stance, foot, shift, rise, roll) -> float:
+    """The largest shift ≤ `shift` (to 1 mm) at which `leg_angles` reaches the pose."""
+    def reaches(s):
+        try:
+            leg_angles(stance, foot, s, rise, roll)
+        except ValueError:
+            return False
+        return True
+
+    if reaches(shift):
+        return shift
+    leg_angles(stance, foot, 0.0, rise, roll)         # raises where no shift reaches
+    low, high = 0.0, shift
+    while high - low > 1e-3:
+        mid = (low + high) / 2
+        low, high = (mid, high) if reaches(mid) else (low, mid)
+    return low
+
+
 def leg_angles(stance: kinematics.Stance, foot: LeftFoot, shift: float = 0.0,
                rise: float = 0.0, roll: float = 0.0) -> np.ndarray:
     """The 12 leg angles (PAL order) with the left sole at `foot`, the right one at `stance`,
@@ -171,9 +240,8 @@ class Reference:
         home = leg_angles(stance, LeftFoot(0.0, 0.0, 0.0))
 
         def sample(t, speed):
-            foot = push_foot(t, speed, double_support, single_support, window=window)
-            moved, up, rolled = pelvis_pose(t, speed, double_support, single_support, shift,
-                                            rise, roll, window)
+            foot, moved, up, rolled = push_pose(stance, t, speed, double_support,
+                                                single_support, shift, rise, roll, window)
             return leg_angles(stance, foot, moved, up, rolled) - home, (up, rolled)
 
         rows = [[sample(k / PHASES * period, speed) for k in range(PHASES)] for speed in SPEEDS]

@@ -14,7 +14,7 @@ exactly as in training.
            then a 1.0 s swing forward, 8 cm up (planted for less above 0.53 m/s, as the task's
            `gait.push_window` says), the pelvis `gait.weight_shift` over towards the deck foot,
            `gait.swing_roll` rolled over it and `gait.swing_rise` taller while the left foot
-           is up (`tasks.reference.pelvis_pose`)
+           is up (`tasks.reference.push_pose`: the shift as far as the legs reach)
     tap    what the first shipped policy did: 40 ms on the ground, 60 ms up 2 cm, all cycle
     scuff  the left foot dragged along the ground at the board's speed, lightly loaded
     lift   the left foot held 5 cm up: riding on one foot, never pushing
@@ -32,7 +32,7 @@ from skaterl.models import scene as scenes
 from skaterl.sim.base import Measurements
 from skaterl.specs import reemc
 from skaterl.specs import skateboard as board
-from skaterl.tasks.reference import LeftFoot, leg_angles, pelvis_pose, push_foot
+from skaterl.tasks.reference import LeftFoot, leg_angles, push_foot, push_pose
 
 MOTIONS = ("push", "tap", "scuff", "lift", "stand")
 LEFT_LOAD_SHARE = 0.25      # of the weight on a planted push foot (the rider stays on the deck)
@@ -83,9 +83,10 @@ class Replay:
     def qpos(self, motion, t, speed):
         g = self.task.config.gait
         foot = left_foot(motion, t, speed, g.double_support, g.single_support, g.push_window)
-        shift, rise, roll = (pelvis_pose(t, speed, g.double_support, g.single_support,
-                                         g.weight_shift, g.get("swing_rise", 0.0),
-                                         g.get("swing_roll", 0.0), g.push_window)
+        shift, rise, roll = (push_pose(self.stance, t, speed, g.double_support,
+                                       g.single_support, g.weight_shift,
+                                       g.get("swing_rise", 0.0), g.get("swing_roll", 0.0),
+                                       g.push_window)[1:]
                              if motion == "push" else (0.0, 0.0, 0.0))
         x = speed * t
         q = self.home.copy()
