@@ -61,8 +61,8 @@ def main() -> None:
 
     print("| run | iteration | survival at " + " / ".join(f"{s:.1f}" for s in speeds)
           + " m/s | mean | deck m/s | clock agreement | touchdowns a cycle | air s a swing "
-          + "| drift °/10 m |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          + "| drift °/10 m | pelvis beside the deck in the swing, m |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for run in args.runs:
         for folder in sorted((run / "checkpoints").iterdir()):
             if not folder.is_dir() or folder.name.startswith("."):
@@ -90,7 +90,8 @@ def main() -> None:
                   + span("clock_agreement", "{:.2f}") + " | "
                   + span("pushes_per_cycle", "{:.1f}") + " | "
                   + span("air_time_per_swing_s", "{:.2f}") + " | "
-                  + span("heading_drift_deg_per_10m", "{:.0f}") + " |", flush=True)
+                  + span("heading_drift_deg_per_10m", "{:.0f}") + " | "
+                  + span("pelvis_beside_deck_in_swing_m", "{:.2f}") + " |", flush=True)
 
 
 if __name__ == "__main__":

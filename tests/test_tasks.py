@@ -527,6 +527,33 @@ def test_on_one_leg_the_pelvis_is_scored_against_the_pushs_risen_and_rolled_pose
     assert against_level["torso_tilt"] == pytest.approx(g.swing_roll ** 2, rel=0.05)
 
 
+def test_the_pelvis_beside_the_deck_is_measured_from_the_deck_centre_line():
+    """`pelvis_beside_deck` (a per-step metric; eval's `pelvis_beside_deck_in_swing_m`): the
+    scripted push's pelvis stands 0.12 m towards the push foot from the deck's centre line at
+    home, less `gait.weight_shift` mid-swing, and ~0 with the pelvis over the deck foot."""
+    from skaterl.tasks import scripted
+
+    g = tasks.default_config("skate").gait
+    beside = {}
+    for shift in (g.weight_shift, 0.11):
+        config = _quiet("skate")
+        config.gait.weight_shift = shift
+        env = tasks.make("skate", config)
+        replay = scripted.Replay(env)
+        start = dict(env.reset(jax.random.PRNGKey(0)).info)
+        for name, t in (("plant", g.double_support / 2),
+                        ("swing", g.double_support + g.single_support / 2)):
+            m, action = replay.measurements("push", t, 0.4)
+            info = {**start, "phase": jnp.asarray(t / (g.double_support + g.single_support)),
+                    "command": jnp.array([0.4, 0.0, 0.0]), "on_deck": jnp.asarray(True)}
+            readings = env.score(m, action, info)[0]
+            beside[shift, name] = float(env.task.task_metrics(readings, info,
+                                                              jnp)["pelvis_beside_deck"])
+    assert beside[g.weight_shift, "plant"] == pytest.approx(0.12, abs=0.01)
+    assert beside[g.weight_shift, "swing"] == pytest.approx(0.12 - g.weight_shift, abs=0.01)
+    assert beside[0.11, "swing"] == pytest.approx(0.01, abs=0.01)
+
+
 def test_the_swings_pelvis_pose_leaves_the_deck_foot_torque_to_balance_with():
     """Why the push rises and rolls on one leg (`bench/one_leg_torques.py`): standing still on
     the deck foot alone at the home stance's height takes over 90 % of the right hip roll's

@@ -418,6 +418,9 @@ class Skate(Task):
                 "deck_x": d["deck_pos"][0], "deck_y": d["deck_pos"][1],
                 "right_foot_slip": xp.linalg.norm(d["deck_linvel"][:2] - r.sole_linvel[1, :2]),
                 "heading": deck_yaw, "deck_yaw_rate": d["deck_angvel"][2], "deck_roll": deck_roll,
+                # m the pelvis stands beside the deck's centre line, + towards the push foot
+                "pelvis_beside_deck": frames.in_deck_frame(r.base_pos, d["deck_pos"],
+                                                           d["deck_quat"], xp)[1],
                 # share of the soles' load on the deck foot: 1 while the left foot is up
                 "deck_foot_load": r.foot_force[1] / xp.maximum(r.foot_force[0] + r.foot_force[1],
                                                                1.0)}
@@ -425,7 +428,8 @@ class Skate(Task):
     # -- per episode -------------------------------------------------------------------------
     def episode_metrics(self, records, alive, terminated, dt):
         """The common row plus the ride: deck speed against the command (after the first
-        cycle), clock agreement, pushes and air time of the left foot, heading drift, slip."""
+        cycle), clock agreement, pushes and air time of the left foot, heading drift, slip,
+        and where the pelvis stands in the swing."""
         from skaterl.tasks import metrics as M
         period = self.schedule.period
         after_push = M.after_first_cycle(alive, dt, period)
@@ -441,6 +445,9 @@ class Skate(Task):
                             M.last(records["deck_y"], alive) - records["deck_y"][:, 0])
         agreement = M.per_world_mean(M.clock_agreement(left, swing), after_push)
         air, longest_air = M.air_time_per_swing(left, swing, after_push, dt)
+        # Where the pelvis stands in the swing: over the deck foot (~0 m) on one leg; between
+        # the feet (~0.1 m, the home stance's 0.12) a rider that catches itself on the left foot.
+        beside = M.per_world_mean(records["pelvis_beside_deck"], after_push * (swing > 0.5))
         per_episode = {
             "mean_deck_speed_mps": M.per_world_mean(speed, after_push),
             "speed_error_mps": M.per_world_mean(np.abs(speed - command), after_push),
@@ -449,6 +456,7 @@ class Skate(Task):
             "air_time_per_swing_s": air,
             "heading_drift_deg_per_10m": np.degrees(turned) * 10.0 / np.maximum(distance, 1.0),
             "right_foot_drift_m": M.last(records["right_foot_drift"], alive),
+            "pelvis_beside_deck_in_swing_m": beside,
         }
         return {
             **M.common(records, alive, terminated, dt),
@@ -457,6 +465,7 @@ class Skate(Task):
             "longest_air_per_swing_s": float(np.mean(longest_air)),
             "heading_drift_deg_per_10m": float(np.mean(per_episode["heading_drift_deg_per_10m"])),
             "right_foot_drift_m": float(np.mean(per_episode["right_foot_drift_m"])),
+            "pelvis_beside_deck_in_swing_m": float(np.mean(beside)),
             "deck_speed_p5_p95_mps": [float(np.quantile(per_episode["mean_deck_speed_mps"], q))
                                       for q in (0.05, 0.95)],
             "per_episode": {k: [round(float(x), 4) for x in v] for k, v in per_episode.items()},
