@@ -316,6 +316,35 @@ def test_the_entropy_weight_decays_over_its_steps_and_a_run_saved_before_keeps_i
         train_config.validate(config)
 
 
+def test_the_noise_scale_narrows_the_sampled_actions_and_leaves_the_policy_alone():
+    """`ppo.noise_scale` multiplies the spread of the actor's tanh-normal (the training
+    noise); the same weights give the same deterministic action. Saved runs predate it (1),
+    and a scale that is not > 0 is refused by name."""
+    import jax
+    import jax.numpy as jnp
+
+    from skaterl.train import config as train_config
+    from skaterl.train import ppo as ppo_lib
+    config = train.make_config("skate", "smoke")
+    wide = ppo_lib.make_networks(8, 3, config.ppo)
+    train.apply_override(config, "ppo.noise_scale=0.25")
+    narrow = ppo_lib.make_networks(8, 3, config.ppo)
+    params = jnp.linspace(-1.0, 1.0, 6)[None]               # (loc, raw scale) of 3 actions
+    samples = {}
+    for name, nets in (("wide", wide), ("narrow", narrow)):
+        dist = nets.parametric_action_distribution
+        raw = dist.sample_no_postprocessing(params, jax.random.PRNGKey(0))
+        samples[name] = np.asarray(raw - params[:, :3])
+        np.testing.assert_allclose(dist.mode(params), jnp.tanh(params[:, :3]), atol=1e-6)
+    np.testing.assert_allclose(samples["narrow"], 0.25 * samples["wide"], rtol=1e-5)
+    saved = json.loads(json.dumps(train.make_config("skate", "cpu").to_dict()))
+    del saved["ppo"]["noise_scale"]
+    assert train_config.from_dict(saved).ppo.noise_scale == 1.0
+    train.apply_override(config, "ppo.noise_scale=0.0")
+    with pytest.raises(ValueError, match=r"ppo.noise_scale = 0.0: must be > 0"):
+        train_config.validate(config)
+
+
 def test_a_run_saved_before_the_curriculum_and_reference_resumes_without_them():
     """Keys a saved run or policy predates take the value it was trained with, in a resumed
     run and in a loaded policy's task alike; a task without the key does not get it."""

@@ -34,6 +34,10 @@ def _ppo(**changes) -> dict:
         # env steps (`train.ppo.entropy_cost`); equal weights keep it constant, as Brax does.
         "entropy_cost_end": 1e-2,
         "entropy_decay_env_steps": (0, 0),
+        # × the spread of the actor's tanh-normal (Brax's `var_scale`): the sampling noise of
+        # training, for a policy resumed as for a new one; the deterministic policy (eval,
+        # export) does not change. 1: Brax's.
+        "noise_scale": 1.0,
         "clipping_epsilon": 0.3,        # Brax default
         "vf_coefficient": 0.5,
         "max_grad_norm": 1.0,           # Playground locomotion; 0 turns clipping off
@@ -111,7 +115,7 @@ def validate(config) -> None:
     if not 0 <= start <= end:
         raise ValueError(f"ppo.entropy_decay_env_steps = {tuple(p.entropy_decay_env_steps)!r}: "
                          "must be (start, end) env steps with 0 ≤ start ≤ end")
-    for key in ("learning_rate", "discounting", "reward_scaling"):
+    for key in ("learning_rate", "discounting", "reward_scaling", "noise_scale"):
         if not p[key] > 0:
             raise ValueError(f"ppo.{key} = {p[key]!r}: must be > 0")
     if not 0 < p.discounting <= 1 or not 0 <= p.gae_lambda <= 1:

@@ -21,7 +21,7 @@ import jax
 import jax.numpy as jnp
 import optax
 from brax import envs
-from brax.training import types
+from brax.training import distribution, types
 from brax.training.acme import running_statistics, specs
 from brax.training.agents.ppo import losses as ppo_losses
 from brax.training.agents.ppo import networks as ppo_networks
@@ -83,11 +83,16 @@ class Layout:
 
 
 def make_networks(observation_size: int, action_size: int, ppo) -> ppo_networks.PPONetworks:
-    return ppo_networks.make_ppo_networks(
+    """Brax's PPO networks, the actor's tanh-normal spread × `ppo.noise_scale`."""
+    networks = ppo_networks.make_ppo_networks(
         observation_size, action_size,
         preprocess_observations_fn=running_statistics.normalize,
         policy_hidden_layer_sizes=tuple(ppo.policy_hidden_layer_sizes),
         value_hidden_layer_sizes=tuple(ppo.value_hidden_layer_sizes))
+    if ppo.noise_scale == 1.0:
+        return networks
+    return networks.replace(parametric_action_distribution=distribution.NormalTanhDistribution(
+        event_size=action_size, var_scale=ppo.noise_scale))
 
 
 def entropy_cost(ppo, env_steps):
