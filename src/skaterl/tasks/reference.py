@@ -2,7 +2,8 @@
 
 The left sole's path over one cycle (`push_foot`), in the pelvis frame: planted while it sweeps
 back at the board's speed, then a swing forward 8 cm up; the right sole stays on the deck, and
-while the left foot is up the pelvis leans over it, taller (`pelvis_pose`). The left sole is
+while the left foot is up the pelvis leans over it, taller (`pelvis_pose`; `push_pose` cuts
+the lean to what the left leg reaches). The left sole is
 planted for the whole double support (window `full`, the paper's clock) or, with window
 `reach`, only as long as REEM-C's legs can keep up with the board (`contact_time`). The
 flat-foot stance IK (`specs.kinematics`) turns it into the 12 leg angles, tabulated once over
