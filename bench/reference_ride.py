@@ -1,7 +1,7 @@
 """The push reference ridden alone: the skate task's servos on the reference's joint angles with a
 zero action, no policy. How long it stays up per commanded speed (nominal physics, or the
 trucks of the curriculum's stiff start), and how far the whole-body CoM stands beside the deck
-foot's sole mid-swing, in the reference's own kinematic pose.
+foot's sole mid-swing, in the reference's own kinematic pose (`one_leg_torques.py`).
 
 A reference a policy acts around should carry as much of the balance as it can: the residual
 then learns a correction, not the whole balance. On one leg the rider is an inverted pendulum
@@ -18,47 +18,12 @@ import argparse
 
 import jax
 import jax.numpy as jnp
-import mujoco
 import numpy as np
+import one_leg_torques
 
-from skaterl import tasks
 from skaterl.eval import evaluate
-from skaterl.specs import reemc
-from skaterl.tasks import config as task_config
 from skaterl.tasks import metrics
 from skaterl.train import config as train_config
-
-
-def ride_config(overrides, seconds: float):
-    """The skate defaults with `overrides` (`env.…=value`, as `skaterl train --set` takes
-    them), in the eval's settings: no randomisation, the start heading held, no training rule."""
-    config = train_config.make_config("skate")
-    for assignment in overrides:
-        train_config.apply_override(config, assignment)
-    env = task_config.disable_randomness(config.env)
-    env.episode_length = int(round(seconds / env.ctrl_dt))
-    env.command.resample_every = env.episode_length + 1
-    env.reset.random_phase = False
-    env.swing_contact_ends_episode.enabled = False
-    env.heading.target_offset = (0.0, 0.0)
-    return env
-
-
-def com_beside_sole(config, speed: float) -> float:
-    """m the whole-body CoM stands left of the deck foot's sole centre mid-swing, in the push's
-    kinematic pose (`tasks.scripted`'s replay: the pelvis shifted, risen and rolled, both soles
-    flat)."""
-    from skaterl.tasks import scripted
-    env = tasks.make("skate", config)
-    replay = scripted.Replay(env)
-    g = config.gait
-    q, _ = replay.qpos("push", g.double_support + g.single_support / 2, speed)
-    data = mujoco.MjData(replay.model)
-    data.qpos[:] = q
-    mujoco.mj_forward(replay.model, data)
-    robot = replay.model.body(reemc.BASE_LINK.name).id
-    sole = data.site_xpos[replay.model.site(reemc.SOLE_SITES["right"]).id]
-    return float(data.subtree_com[robot][1] - sole[1])
 
 
 def main() -> None:
@@ -71,13 +36,14 @@ def main() -> None:
     parser.add_argument("--stiff-trucks", type=float, default=None,
                         help="× the trucks' stiffness and damping (skaterl eval --stiff-trucks)")
     args = parser.parse_args()
-    config = ride_config(args.overrides, args.seconds)
-    if config.reference != "push":
-        raise SystemExit(f"env.reference = {config.reference!r}: nothing to ride; "
+    run = train_config.make_config("skate")
+    for assignment in args.overrides:
+        train_config.apply_override(run, assignment)
+    if run.env.reference != "push":
+        raise SystemExit(f"env.reference = {run.env.reference!r}: nothing to ride; "
                          "this bench rides the push reference")
     conditions = {} if args.stiff_trucks is None else {"stiff_trucks": args.stiff_trucks}
-    if conditions:
-        config = evaluate.with_conditions(config, conditions)
+    config = evaluate.ride_config(run.env, args.seconds, conditions)
     speeds = np.asarray(args.speeds, np.float32)
     n = len(speeds) * args.episodes
     env = evaluate.make_env("skate", config, conditions, n)
@@ -100,17 +66,19 @@ def main() -> None:
         rollout(jax.random.PRNGKey(0))).items()}
     alive, terminated = metrics.alive_mask(records["terminated"])
     g = config.gait
+    beside = one_leg_torques.com_beside_sole(one_leg_torques.robot(), g.swing_rise,
+                                             g.swing_roll, g.weight_shift)
     print(f"push reference, zero action: weight_shift {g.weight_shift} m, swing_rise "
           f"{g.swing_rise} m, swing_roll {g.swing_roll} rad, window {g.push_window}, trucks "
-          f"×{args.stiff_trucks or 1}, {args.seconds:g} s, starts over the cycle's phases")
-    print("| m/s | survival | s up (each start) | CoM beside the deck sole mid-swing, m |")
-    print("|---|---|---|---|")
+          f"×{args.stiff_trucks or 1}, {args.seconds:g} s, starts over the cycle's phases; "
+          f"mid-swing its pose's CoM stands {beside:+.3f} m beside the deck sole's centre")
+    print("| m/s | survival | s up (each start) |")
+    print("|---|---|---|")
     for i, speed in enumerate(speeds):
         sl = slice(i * args.episodes, (i + 1) * args.episodes)
         up = alive[sl].sum(axis=1) * env.dt
         print(f"| {speed:.1f} | {1 - terminated[sl].mean():.2f} | "
-              + " ".join(f"{s:.1f}" for s in up)
-              + f" | {com_beside_sole(config, float(speed)):+.3f} |", flush=True)
+              + " ".join(f"{s:.1f}" for s in up) + " |", flush=True)
 
 
 if __name__ == "__main__":

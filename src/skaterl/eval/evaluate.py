@@ -28,8 +28,15 @@ from skaterl.tasks import config as task_config
 
 
 def eval_config(policy: Policy, seconds: float, conditions: dict) -> ml_collections.ConfigDict:
-    config = task_config.disable_randomness(task_config.with_defaults(
-        policy.meta["env_config"], tasks.default_config(policy.meta["task"])))
+    return ride_config(task_config.with_defaults(policy.meta["env_config"],
+                                                 tasks.default_config(policy.meta["task"])),
+                       seconds, conditions)
+
+
+def ride_config(config, seconds: float, conditions: dict) -> ml_collections.ConfigDict:
+    """A task config in eval's settings: no randomness, one command held for `seconds`, the
+    clock from phase 0, no training rule, the start heading held, and the conditions."""
+    config = task_config.disable_randomness(config)
     config.episode_length = int(round(seconds / config.ctrl_dt))
     config.command.resample_every = config.episode_length + 1
     config.reset.random_phase = False
