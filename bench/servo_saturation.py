@@ -40,13 +40,14 @@ def main() -> None:
     limit = np.array([rollouts.torque_limit(env.model, j) for j in names])
     kp = np.array([env.model.actuator_gainprm[env.model.actuator(
         j.removesuffix("_joint")).id, 0] for j in names])
-    action_scale = pol.meta["action_scale"]
+    action_scale = np.asarray(pol.meta["action_scale"])
     up = metrics.alive_mask(rec["terminated"])[0] > 0     # (worlds, steps) up to the fall
     both = up[:, 1:] & up[:, :-1]
     jump = np.abs(np.diff(action, axis=1))[both] * action_scale   # rad per step
     share = np.abs(torque[up]) / limit
     print(f"{args.source}: {args.speed:.2f} m/s, {n} episodes, {up.mean() * args.seconds:.1f} s "
-          f"up on average; action scale {action_scale} rad, servo kp "
+          f"up on average; action scale {action_scale.min():.3g}–{action_scale.max():.3g} rad, "
+          f"servo kp "
           f"{kp.min():.0f}–{kp.max():.0f} N·m/rad")
     print(f"{'joint':>18} {'at limit':>9} {'|τ|/limit':>10} {'target jump rad/step':>21} "
           f"{'= N·m at kp':>12}")

@@ -75,7 +75,7 @@ def test_onnx_export_matches_the_jax_policy_on_random_and_real_observations(smok
     assert [n for n, _ in sidecar["observation_layout"]][-3:] == ["deck_pos", "deck_linvel",
                                                                    "deck_angvel"]
     assert len(sidecar["default_pose"]) == 12
-    assert sidecar["action_scale"] == tasks.default_config("skate").action_scale
+    assert sidecar["action_scale"] == [tasks.default_config("skate").action_scale] * 12
     assert sidecar["reference"] == "push" and "reference" in sidecar["action_to_target"]
 
 

@@ -220,6 +220,9 @@ def test_shoves_change_the_base_velocity_when_switched_on():
     ({"sim_dt": -0.004}, "sim_dt"),
     ({"ctrl_dt": 0.021}, "whole number"),
     ({"episode_length": 0}, "episode_length"),
+    ({"action_scale_factor.right": (1.0,) * 5}, r"action_scale_factor.right = \(1.0, 1.0, 1.0, "
+                                                 r"1.0, 1.0\): must be 6 factors > 0"),
+    ({"action_scale_factor.left": (1.0, 1.0, 0.0, 1.0, 1.0, 1.0)}, "action_scale_factor.left"),
     ({"gait.swing_rise": 0.2}, r"gait.weight_shift / swing_rise / swing_roll = \(0.04, 0.2, "
                                r"0.15\): the push cannot reach: left sole .* out of reach"),
 ])
@@ -229,6 +232,25 @@ def test_bad_config_values_are_refused_by_name(change, message):
         task_config.set_dotted(config, key, value)
     with pytest.raises(ValueError, match=message):
         tasks.make("skate", config)
+
+
+def test_each_leg_joint_moves_its_servo_target_by_its_own_action_scale():
+    """`action_scale_factor` scales one joint's reach (here the deck foot's ankle roll doubled,
+    the push foot's hip yaw halved); the others keep `action_scale`, and the scales travel
+    into an exported policy's description."""
+    from skaterl.deploy import policy
+    config = _quiet("skate", reference="none")
+    config.action_scale_factor.left = (0.5, 1.0, 1.0, 1.0, 1.0, 1.0)
+    config.action_scale_factor.right = (1.0, 1.0, 1.0, 1.0, 1.0, 2.0)
+    env = tasks.make("skate", config)
+    home = np.asarray(env.servo_targets({}, jnp.zeros(12)))
+    np.testing.assert_allclose(home, env.default_pose, atol=1e-7)
+    moved = np.array([np.asarray(env.servo_targets({}, 0.1 * jnp.eye(12)[i]))[i] - home[i]
+                      for i in range(12)])
+    want = np.full(12, 0.02)
+    want[0], want[11] = 0.01, 0.04
+    np.testing.assert_allclose(moved, want, atol=1e-6)
+    assert policy.task_meta(env, config)["action_scale"] == pytest.approx(list(want * 10))
 
 
 def test_unknown_reward_term_and_task_are_refused():

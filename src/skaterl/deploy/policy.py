@@ -23,7 +23,9 @@ VERSION = 1
 SHIPPED = Path(__file__).parents[1] / "assets" / "policies"
 ONNX_IO = {"onnx_input": "obs", "onnx_output": "action",
            "action_to_target": "clip(default_pose + reference + action_scale * action, "
-                               "joint_low, joint_high), joints in joint_names order; reference "
+                               "joint_low, joint_high), joints in joint_names order (action_scale: "
+                               "rad per unit, one per joint; a single number in files before "
+                               "per-joint scales); reference "
                                "= 0 if reference is 'none', else policy.npz's "
                                "reference_offsets[speed row, phase sample] (rows at "
                                "reference_speeds m/s of the commanded forward speed; samples "
@@ -81,7 +83,8 @@ class Policy:
             elapsed = None if step is None else (step + 1) * m["ctrl_dt"]
             offset = self.reference.offset(np.asarray(ahead), np.asarray(speed), np, elapsed)
         return np.clip(np.asarray(m["default_pose"]) + offset
-                       + m["action_scale"] * np.asarray(action), m["joint_low"], m["joint_high"])
+                       + np.asarray(m["action_scale"]) * np.asarray(action),
+                       m["joint_low"], m["joint_high"])
 
     def save(self, directory: Path) -> Path:
         directory = Path(directory)
@@ -100,10 +103,11 @@ class Policy:
 
 def task_meta(env, config) -> dict:
     """What a robot loop needs to know about the task `env` was built for."""
+    from skaterl.tasks import config as task_config
     return {
         "task": env.name, "observation_layout": [list(x) for x in env.observation_layout()],
         "observation_size": env.observation_size, "action_size": env.action_size,
-        "action_scale": float(config.action_scale),
+        "action_scale": task_config.action_scales(config).tolist(),
         "reference": env.task.reference_name, "reference_ramp_s": _reference_ramp_s(),
         "joint_names": list(_leg_joint_names()), "default_pose": env.default_pose.tolist(),
         "joint_low": env.joint_low.tolist(), "joint_high": env.joint_high.tolist(),

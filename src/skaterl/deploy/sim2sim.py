@@ -132,7 +132,7 @@ class Runner:
     def step(self) -> dict:
         action = np.clip(np.asarray(self.policy.act(self.obs), np.float64), -1.0, 1.0)
         targets = np.clip(self.default_pose + self.task.action_offset(self.info, np)
-                          + self.meta["action_scale"] * action,
+                          + np.asarray(self.meta["action_scale"]) * action,
                           self.meta["joint_low"], self.meta["joint_high"])
         self.data.ctrl[self._ctrl] = targets
         for _ in range(self.n_substeps):

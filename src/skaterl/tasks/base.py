@@ -67,6 +67,7 @@ class LeggedTask(Env):
         self.default_pose = self.home_qpos[self.index.qpos]
         ranges = np.array([j.range for j in joints], np.float32)
         self.joint_low, self.joint_high = ranges[:, 0], ranges[:, 1]
+        self.action_scales = task_config.action_scales(config).astype(np.float32)
         self._home_ctrl = np.asarray(key.ctrl, np.float32)
         self._randomize_index = randomize.ModelIndex.of(model)
         self.robot_weight = float(model.body_subtreemass[model.body(reemc.BASE_LINK.name).id]
@@ -248,6 +249,13 @@ class LeggedTask(Env):
                     air_steps=jnp.where(in_contact, 0, info["air_steps"] + 1))
         return readings, info, swing, in_contact, fell, terms, reward
 
+    def servo_targets(self, info: dict, action: jax.Array) -> jax.Array:
+        """The leg servos' position targets (rad) for an action in [−1, 1] taken from the step's
+        input state: the default pose, the task's reference and each joint's scale × action,
+        clipped to the joint limits."""
+        return jnp.clip(self.default_pose + self.task.action_offset(info, jnp)
+                        + self.action_scales * action, self.joint_low, self.joint_high)
+
     def step(self, state: State, action: jax.Array) -> State:
         info = dict(state.info)
         progress = None
@@ -257,8 +265,7 @@ class LeggedTask(Env):
             info.update(curriculum=progress, swing_scale=self._swing_scale(progress))
         rng, k_obs, k_shove, k_dir, k_next, k_cmd = jax.random.split(info["rng"], 6)
         action = jnp.clip(action, -1.0, 1.0)
-        target = jnp.clip(self.default_pose + self.task.action_offset(info, jnp)
-                          + self.config.action_scale * action, self.joint_low, self.joint_high)
+        target = self.servo_targets(info, action)
         ctrl = jnp.asarray(self._home_ctrl).at[self._ctrl_idx].set(target)
         physics = state.pipeline_state
         if self.config.shoves.enabled:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import ml_collections
+import numpy as np
 
 from skaterl.models import scene
 
@@ -24,6 +25,10 @@ def base_config() -> ml_collections.ConfigDict:
         "sim_dt": scene.SIM_DT,      # s, 4 physics steps per control step (models/scene.py)
         "episode_length": 1000,      # control steps = 20 s (Barkour)
         "action_scale": 0.3,         # rad per unit action around the default pose (Barkour)
+        # × action_scale per leg joint, in the joints' order (hip yaw, hip roll, hip pitch,
+        # knee, ankle pitch, ankle roll): a joint's own reach and training noise, e.g. the
+        # servo's effort / kp (pal_mjlab's rule; `bench/action_scales.py`). 1: all alike.
+        "action_scale_factor": {"left": (1.0,) * 6, "right": (1.0,) * 6},
         "reference": "none",         # a motion the action is added to (`tasks.reference`)
         "gait": {"double_support": 0.35, "single_support": 0.75,   # s (walking paper)
                  "relax": 0.1},      # fraction of a segment used by each clock edge (Singh)
@@ -115,6 +120,12 @@ def n_substeps(config) -> int:
     return int(round(ratio))
 
 
+def action_scales(config) -> np.ndarray:
+    """rad per unit action of each leg joint (`reemc.LEG_JOINT_NAMES` order: left, right)."""
+    factors = config.action_scale_factor
+    return config.action_scale * np.asarray(tuple(factors.left) + tuple(factors.right), float)
+
+
 def validate(config, reward_terms: tuple[str, ...]) -> None:
     """Raises one ValueError naming the first bad key, its value and what is allowed."""
     n_substeps(config)
@@ -122,6 +133,12 @@ def validate(config, reward_terms: tuple[str, ...]) -> None:
         fail("episode_length", config.episode_length, "must be a positive integer of steps")
     if not config.action_scale > 0:
         fail("action_scale", config.action_scale, "must be > 0 rad")
+    for side in ("left", "right"):
+        factors = config.action_scale_factor[side]
+        if len(factors) != 6 or not all(f > 0 for f in factors):
+            fail(f"action_scale_factor.{side}", factors,
+                 "must be 6 factors > 0 (hip yaw, hip roll, hip pitch, knee, ankle pitch, "
+                 "ankle roll)")
     for key in ("double_support", "single_support"):
         if not config.gait[key] > 0:
             fail(f"gait.{key}", config.gait[key], "must be > 0 s")

@@ -116,7 +116,7 @@ class Replay:
         m = Measurements(qpos=jnp.asarray(q, jnp.float32), qvel=jnp.asarray(qvel, jnp.float32),
                          sensordata=jnp.asarray(sensordata, jnp.float32),
                          time=jnp.asarray(t, jnp.float32))
-        action = (q[self.leg_adr] - self.task.default_pose) / self.task.config.action_scale
+        action = (q[self.leg_adr] - self.task.default_pose) / self.task.action_scales
         return m, jnp.asarray(action, jnp.float32)
 
 
