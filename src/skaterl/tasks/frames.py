@@ -50,9 +50,10 @@ def projected_gravity(quat, xp=None):
 
 
 def in_deck_frame(point, deck_pos, deck_quat, xp=None):
-    """A world point in the deck's frame (origin at the deck centre, x towards the nose)."""
+    """World points (..., 3) in the deck's frame (origin at the deck centre, x towards the
+    nose)."""
     xp = xp or _jnp()
-    return quat_to_matrix(deck_quat, xp).T @ (point - deck_pos)
+    return (point - deck_pos) @ quat_to_matrix(deck_quat, xp)
 
 
 def sole_on_deck(sole_pos, sole_force, deck_pos, deck_quat, on_deck, contact_force, xp=None):

@@ -409,7 +409,10 @@ class Skate(Task):
         flat = sole_flat_on_deck(d["right_sole_quat"], d["deck_quat"],
                                  self.config.on_deck.flat_tolerance, xp)
         f32 = xp.float32
-        placed = frames.in_deck_frame(r.sole_pos[1], d["deck_pos"], d["deck_quat"], xp)[:2]
+        # the right sole and the pelvis in the deck's frame
+        sole, pelvis = frames.in_deck_frame(xp.stack([r.sole_pos[1], r.base_pos]),
+                                            d["deck_pos"], d["deck_quat"], xp)
+        placed = sole[:2]
         return {"deck_speed": speed, "deck_speed_error": xp.abs(speed - info["command"][0]),
                 "right_foot_drift": xp.linalg.norm(placed - xp.asarray(
                     self.right_foot_placement)),
@@ -419,8 +422,7 @@ class Skate(Task):
                 "right_foot_slip": xp.linalg.norm(d["deck_linvel"][:2] - r.sole_linvel[1, :2]),
                 "heading": deck_yaw, "deck_yaw_rate": d["deck_angvel"][2], "deck_roll": deck_roll,
                 # m the pelvis stands beside the deck's centre line, + towards the push foot
-                "pelvis_beside_deck": frames.in_deck_frame(r.base_pos, d["deck_pos"],
-                                                           d["deck_quat"], xp)[1],
+                "pelvis_beside_deck": pelvis[1],
                 # share of the soles' load on the deck foot: 1 while the left foot is up
                 "deck_foot_load": r.foot_force[1] / xp.maximum(r.foot_force[0] + r.foot_force[1],
                                                                1.0)}
