@@ -74,6 +74,20 @@ def test_resume_after_two_iterations_matches_an_uninterrupted_run(tmp_path):
     assert before == unchanged and before["ppo"]["num_timesteps"] == 320
 
 
+def test_a_run_resumed_from_an_older_checkpoint_logs_its_later_iterations_once(tmp_path):
+    """Rows logged after the checkpoint a run resumes from (before a kill, or when resuming
+    from an older checkpoint kept aside) are dropped, as is a line cut short; the run then logs
+    those iterations anew."""
+    from skaterl.train import progress
+    rows = [json.dumps({"iteration": i, "env_steps": 10 * i}) for i in range(1, 6)]
+    (tmp_path / "metrics.jsonl").write_text("\n".join(rows) + '\n{"iteration": 6, "env_')
+    logger = progress.Logger(tmp_path, True, iteration=3, steps_per_iteration=10)
+    logger.write({"iteration": 4, "env_steps": 40, "loss": 0.5})
+    logger.close()
+    logged = [json.loads(line) for line in (tmp_path / "metrics.jsonl").read_text().splitlines()]
+    assert [r["iteration"] for r in logged] == [1, 2, 3, 4] and logged[-1]["loss"] == 0.5
+
+
 def test_bad_checkpoints_get_one_clear_error(smoke_run, tmp_path):
     import shutil
     run = tmp_path / "copy"

@@ -14,8 +14,30 @@ from pathlib import Path
 from skaterl.train.loop import host
 
 
+def _drop_rows_after(path: Path, iteration: int) -> None:
+    """Keeps the rows of metrics.jsonl up to `iteration` (the checkpoint a run resumes from):
+    the ones logged after it, before a stop or a crash, are trained again and logged anew. A
+    line cut short by a kill is dropped too."""
+    if not path.is_file():
+        return
+    kept = []
+    for line in path.read_text().splitlines():
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        if row.get("iteration", 0) <= iteration:
+            kept.append(line + "\n")
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text("".join(kept))
+    tmp.replace(path)
+
+
 class Logger:
-    def __init__(self, run_dir: Path, enabled: bool):
+    def __init__(self, run_dir: Path, enabled: bool, iteration: int = 0,
+                 steps_per_iteration: int = 0):
+        """`iteration`: the one a resumed run continues from (0: a new run); what was logged
+        after it (metrics.jsonl rows, TensorBoard events) is dropped."""
         self.enabled = enabled
         self.log = logging.getLogger("skaterl.train")
         self.log.setLevel(logging.INFO)
@@ -25,9 +47,13 @@ class Logger:
             handler.setFormatter(logging.Formatter("%(asctime)s %(message)s"))
             self.log.addHandler(handler)
             self._handler = handler
+            if iteration:
+                _drop_rows_after(run_dir / "metrics.jsonl", iteration)
             self.jsonl = open(run_dir / "metrics.jsonl", "a")
             from tensorboardX import SummaryWriter
-            self.writer = SummaryWriter(str(run_dir / "tb"))
+            self.writer = SummaryWriter(str(run_dir / "tb"),
+                                        purge_step=iteration * steps_per_iteration + 1
+                                        if iteration else None)
 
     def write(self, record: dict):
         if not self.enabled:
@@ -99,7 +125,7 @@ class Progress:
         self.run_dir, self.lead, self.iterations = run_dir, lead, iterations
         self.steps_per_iteration, self.eval_every = steps_per_iteration, eval_every
         self.evaluate, self.key_metrics = evaluate, key_metrics
-        self.logger = Logger(run_dir, lead)
+        self.logger = Logger(run_dir, lead, iteration, steps_per_iteration)
         self.pace = _Pace(steps_per_iteration)
         self.t0 = time.monotonic()
         self.bar = None
