@@ -1,11 +1,11 @@
 """Each leg joint's action scale against its servo: the radians one unit of action moves the
 target, and the torque that step asks of the stiff position servo as a share of the joint's
-torque limit (kp · scale / effort). With one scale for all joints, a unit of action (or of the
-actor's training noise) is 0.4–3× the limit on one joint and a fraction of it on another.
+torque limit (kp · scale / effort). With one scale for all joints a unit of action is a
+different torque on each: at 0.2 rad, 4.3× the knee's limit and 11.8× the hip yaw's.
 
 `--rule effort_over_kp --gain C` prints the `action_scale_factor` overrides that give each joint
-C · effort / kp rad (pal_mjlab's rule uses C = 0.25; C = 1 makes a unit of action one torque
-limit on every joint), for `skaterl train --set ...`.
+C · effort / kp rad (C = 1, pal_mjlab's effort / kp, makes a unit of action one torque limit on
+every joint), for `skaterl train --set ...`.
 
     python bench/action_scales.py [--set action_scale_factor.right=...] [--std 0.2]
         [--rule effort_over_kp --gain 1.0]
