@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from skaterl.tasks.task import servo_targets
+
 FORMAT = "skaterl-policy"
 VERSION = 1
 SHIPPED = Path(__file__).parents[1] / "assets" / "policies"
@@ -82,9 +84,9 @@ class Policy:
             ahead = (phase + m["ctrl_dt"] / m["gait_period"]) % 1.0
             elapsed = None if step is None else (step + 1) * m["ctrl_dt"]
             offset = self.reference.offset(np.asarray(ahead), np.asarray(speed), np, elapsed)
-        return np.clip(np.asarray(m["default_pose"]) + offset
-                       + np.asarray(m["action_scale"]) * np.asarray(action),
-                       m["joint_low"], m["joint_high"])
+        return servo_targets(np.asarray(m["default_pose"]), offset,
+                             np.asarray(m["action_scale"]), np.asarray(action),
+                             np.asarray(m["joint_low"]), np.asarray(m["joint_high"]))
 
     def save(self, directory: Path) -> Path:
         directory = Path(directory)

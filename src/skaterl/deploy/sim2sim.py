@@ -21,7 +21,7 @@ from skaterl.models import scene as scenes
 from skaterl.specs import reemc
 from skaterl.tasks import config as task_config
 from skaterl.tasks import gait
-from skaterl.tasks.task import SensorIndex
+from skaterl.tasks.task import SensorIndex, servo_targets
 
 
 class OnnxPolicy:
@@ -96,6 +96,7 @@ class Runner:
         self.task = task(self.config, np.asarray(meta["default_pose"]),
                          np.asarray(meta["joint_low"]), np.asarray(meta["joint_high"]), weight)
         self.default_pose = self.task.default_pose
+        self.action_scales = np.asarray(meta["action_scale"], np.float64)  # 12, or 1 (old files)
         self.reset()
 
     @property
@@ -131,9 +132,9 @@ class Runner:
     # -- one control step ---------------------------------------------------------------
     def step(self) -> dict:
         action = np.clip(np.asarray(self.policy.act(self.obs), np.float64), -1.0, 1.0)
-        targets = np.clip(self.default_pose + self.task.action_offset(self.info, np)
-                          + np.asarray(self.meta["action_scale"]) * action,
-                          self.meta["joint_low"], self.meta["joint_high"])
+        targets = servo_targets(self.default_pose, self.task.action_offset(self.info, np),
+                                self.action_scales, action, self.task.joint_low,
+                                self.task.joint_high)
         self.data.ctrl[self._ctrl] = targets
         for _ in range(self.n_substeps):
             mujoco.mj_step(self.model, self.data)

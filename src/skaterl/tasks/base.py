@@ -27,7 +27,7 @@ from skaterl.specs import reemc
 from skaterl.tasks import config as task_config
 from skaterl.tasks import gait, randomize
 from skaterl.tasks import rewards as R
-from skaterl.tasks.task import Readings, SensorIndex, Step, Task
+from skaterl.tasks.task import Readings, SensorIndex, Step, Task, servo_targets
 
 jax.tree_util.register_dataclass(Readings, data_fields=[f.name for f in
                                                         dataclasses.fields(Readings)],
@@ -250,11 +250,10 @@ class LeggedTask(Env):
         return readings, info, swing, in_contact, fell, terms, reward
 
     def servo_targets(self, info: dict, action: jax.Array) -> jax.Array:
-        """The leg servos' position targets (rad) for an action in [−1, 1] taken from the step's
-        input state: the default pose, the task's reference and each joint's scale × action,
-        clipped to the joint limits."""
-        return jnp.clip(self.default_pose + self.task.action_offset(info, jnp)
-                        + self.action_scales * action, self.joint_low, self.joint_high)
+        """`tasks.task.servo_targets` for an action taken from the step's input state (its
+        clock and command set the reference), with each joint's scale."""
+        return servo_targets(self.default_pose, self.task.action_offset(info, jnp),
+                             self.action_scales, action, self.joint_low, self.joint_high, jnp)
 
     def step(self, state: State, action: jax.Array) -> State:
         info = dict(state.info)

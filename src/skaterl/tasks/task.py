@@ -25,6 +25,14 @@ from skaterl.tasks.frames import fallen, projected_gravity, roll_pitch_yaw, to_h
 GROUPS = ("position", "velocity", "clock", "command", "action")
 
 
+def servo_targets(default_pose, offset, scales, action, joint_low, joint_high, xp=np):
+    """The leg servos' position targets (rad) for an action in [−1, 1]: the default pose, the
+    reference's `offset` and each joint's scale × action, clipped to the joint limits. The one
+    mapping training (`LeggedTask.step`), `deploy-sim` and `Policy.targets` (a robot's loop)
+    share."""
+    return xp.clip(default_pose + offset + scales * action, joint_low, joint_high)
+
+
 @dataclasses.dataclass(frozen=True)
 class ObsPart:
     """One slice of the observation: its name, size, unit group and noise (a `config.noise`
