@@ -3,13 +3,14 @@ agreement, touchdowns, air time and heading drift per commanded speed (nominal p
 trucks of the curriculum's stiff start; the deterministic policy).
 
     python bench/checkpoint_sweep.py runs/skate-r7 [runs/skate-r6 ...] [--episodes 16]
-        [--stiff-trucks 4]
+        [--stiff-trucks 4] [--average-from ITER ...]
 
 A run's deterministic policy can change a lot from one checkpoint to the next (r6's survival at
 0.4 m/s went 0.81 → 0.00 → 0.94 within 4M steps, docs/reward_audit.md, "r6 and r7"), so a run
-is judged over several checkpoints and a policy to ship is picked from them. A run folder keeps
-its last `run.keep_checkpoints`; copy older ones aside while it trains to sweep more. The
-rollout is compiled once, with the policy's weights as its arguments.
+is judged over several checkpoints, and the mean of its last ones (`--average-from`) can ride
+better than any of them. A run folder keeps its last `run.keep_checkpoints`; copy older ones
+aside while it trains to sweep more. The rollout is compiled once, with the policy's weights as
+its arguments.
 """
 
 from __future__ import annotations
@@ -35,6 +36,9 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=16, help="per speed")
     parser.add_argument("--seconds", type=float, default=20.0)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--average-from", type=int, nargs="+", default=None, metavar="ITER",
+                        help="instead of each checkpoint, the mean of each run's checkpoints "
+                             "from ITER on (one row per ITER; ckpt.read_average_policy)")
     parser.add_argument("--stiff-trucks", type=float, default=None,
                         help="× the trucks' stiffness and damping (skaterl eval --stiff-trucks)")
     args = parser.parse_args()
@@ -64,10 +68,17 @@ def main() -> None:
           + "| drift °/10 m | pelvis beside the deck in the swing, m |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for run in args.runs:
-        for folder in sorted((run / "checkpoints").iterdir()):
-            if not folder.is_dir() or folder.name.startswith("."):
-                continue
-            kernels, biases, obs_mean, obs_std, _ = ckpt.read_policy(folder)
+        found = ckpt.complete(run / "checkpoints")
+        if args.average_from is None:
+            candidates = [(str(int(p.name)), ckpt.read_policy(p)) for p in found]
+        else:
+            candidates = []
+            for start in args.average_from:
+                kept = [p for p in found if int(p.name) >= start]
+                if kept:
+                    candidates.append((f"mean of {len(kept)}, {int(kept[0].name)}…"
+                                      f"{int(kept[-1].name)}", ckpt.read_average_policy(kept)))
+        for label, (kernels, biases, obs_mean, obs_std, _) in candidates:
             records = jax.device_get(rollout(
                 [jnp.asarray(k) for k in kernels], [jnp.asarray(b) for b in biases],
                 jnp.asarray(obs_mean), jnp.asarray(obs_std), jax.random.PRNGKey(args.seed)))
@@ -84,7 +95,7 @@ def main() -> None:
                 return f"{fmt.format(min(values))}–{fmt.format(max(values))}"
 
             survival = [r["survival_rate"] for r in rows]
-            print(f"| {run.name} | {int(folder.name)} | "
+            print(f"| {run.name} | {label} | "
                   + " / ".join(f"{s:.2f}" for s in survival) + f" | {np.mean(survival):.2f} | "
                   + span("mean_deck_speed_mps", "{:.2f}") + " | "
                   + span("clock_agreement", "{:.2f}") + " | "

@@ -17,6 +17,7 @@ from skaterl.deploy import export, policy, sim2sim
 from skaterl.eval import evaluate
 from skaterl.tasks import config as task_config
 from skaterl.tasks import gait, metrics
+from skaterl.train import checkpoint as ckpt
 from skaterl.train import ppo as ppo_lib
 from skaterl.train.run import load_run_config
 
@@ -316,3 +317,30 @@ def test_export_and_deploy_sim_commands_on_a_run(smoke_run, tmp_path):
     assert cli_main(["deploy-sim", str(tmp_path / "policy.onnx"), "--speeds", "0.5",
                      "--seconds", "0.2", "--out", str(out)]) == 0
     assert json.loads(out.read_text())["rows"]["0.50"]["episodes"] == 1
+
+
+def test_a_runs_policy_averaged_over_its_last_checkpoints(smoke_run, exported, tmp_path):
+    found = ckpt.complete(smoke_run.run_dir / "checkpoints")
+    assert len(found) >= 2
+    older, newer = ckpt.read_policy(found[-2]), ckpt.read_policy(found[-1])
+    start = int(found[-2].name)
+    averaged = policy.load(smoke_run.run_dir, average_from=start)
+    for i, kernel in enumerate(averaged.kernels):
+        np.testing.assert_allclose(kernel, (older[0][i] + newer[0][i]) / 2, rtol=1e-6, atol=1e-7)
+        np.testing.assert_allclose(averaged.biases[i], (older[1][i] + newer[1][i]) / 2,
+                                   rtol=1e-6, atol=1e-7)
+    np.testing.assert_allclose(averaged.obs_mean, (older[2] + newer[2]) / 2, rtol=1e-6, atol=1e-7)
+    assert not np.allclose(averaged.kernels[-1], newer[0][-1])   # an iteration moved the actor
+    assert averaged.meta["provenance"]["averaged_iterations"] == [start, int(found[-1].name)]
+    assert averaged.meta["provenance"]["iteration"] == int(found[-1].name)
+
+    assert cli_main(["export", str(smoke_run.run_dir), "--average-from", str(start),
+                     "--out", str(tmp_path / "policy.onnx")]) == 0
+    saved = policy.load(tmp_path)
+    np.testing.assert_array_equal(saved.kernels[0], averaged.kernels[0])
+    assert saved.meta["provenance"]["averaged_iterations"] == [start, int(found[-1].name)]
+
+    with pytest.raises(policy.PolicyError, match=f"average_from = {int(found[-1].name) + 1}"):
+        policy.load(smoke_run.run_dir, average_from=int(found[-1].name) + 1)
+    with pytest.raises(policy.PolicyError, match="not a run folder"):
+        policy.load(exported.parent, average_from=0)

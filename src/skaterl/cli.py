@@ -161,7 +161,7 @@ def _eval(args) -> int:
     from skaterl.deploy import policy
     from skaterl.eval import evaluate, plots
     from skaterl.tasks import metrics
-    pol = policy.load(args.policy, task=args.task)
+    pol = policy.load(args.policy, task=args.task, average_from=args.average_from)
     _check_policy_args(pol, args.speeds, args.seconds)
     out = Path(args.out) if args.out else (
         Path(args.policy) / "eval" if args.policy and Path(args.policy, "config.json").is_file()
@@ -197,7 +197,7 @@ def _export(args) -> int:
     from pathlib import Path
 
     from skaterl.deploy import export, policy
-    pol = policy.load(args.source)
+    pol = policy.load(args.source, average_from=args.average_from)
     out = Path(args.out) if args.out else Path(args.source) / "policy.onnx"
     export.export(pol, out)
     print(f"wrote {out}, {out.with_suffix('.json')} and {out.parent / 'policy.npz'}")
@@ -295,6 +295,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="× truck stiffness and damping (the training curriculum's stiff start)")
     p.add_argument("--shove", type=_number(float, 0, unit=" m/s"), default=None,
                    help="m/s shoves every 5–10 s")
+    p.add_argument("--average-from", type=INDEX, default=None, metavar="ITER",
+                   help="a run's policy averaged over its checkpoints from iteration ITER on")
     p.add_argument("--out", default=None, help="default: RUN/eval or out/eval")
     p.set_defaults(run=_eval)
 
@@ -321,6 +323,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("export", help="write policy.onnx (+ .json sidecar, policy.npz)")
     p.add_argument("source", metavar="RUN", help="run folder (or policy folder)")
+    p.add_argument("--average-from", type=INDEX, default=None, metavar="ITER",
+                   help="a run's policy averaged over its checkpoints from iteration ITER on")
     p.add_argument("--out", default=None, help="default: RUN/policy.onnx")
     p.set_defaults(run=_export)
 

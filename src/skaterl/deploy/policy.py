@@ -133,30 +133,46 @@ def _leg_joint_names():
     return reemc.LEG_JOINT_NAMES
 
 
-def from_run(run_dir: Path) -> Policy:
-    """The newest checkpoint's actor and normaliser (device 0's copy)."""
+def from_run(run_dir: Path, average_from: int | None = None) -> Policy:
+    """The newest checkpoint's actor and normaliser (device 0's copy); with `average_from`,
+    their mean over the run's checkpoints from that iteration on (`ckpt.read_average_policy`;
+    a run keeps its last `run.keep_checkpoints`)."""
     from skaterl import tasks
     from skaterl.train import checkpoint as ckpt
     from skaterl.train.run import load_run_config
 
     run_dir = Path(run_dir)
     config = load_run_config(run_dir)
-    found = ckpt.latest(run_dir / "checkpoints")
-    if found is None:
+    found = ckpt.complete(run_dir / "checkpoints")
+    if not found:
         raise PolicyError(f"run {run_dir} has no checkpoint yet")
+    if average_from is not None:
+        kept = [p for p in found if int(p.name) >= average_from]
+        if not kept:
+            raise PolicyError(f"average_from = {average_from}: run {run_dir} keeps checkpoints "
+                              f"{int(found[0].name)}…{int(found[-1].name)}; choose one of "
+                              "them or an earlier iteration")
+        found = kept
     try:
-        kernels, biases, obs_mean, obs_std, meta = ckpt.read_policy(found)
+        kernels, biases, obs_mean, obs_std, meta = (
+            ckpt.read_average_policy(found) if average_from is not None
+            else ckpt.read_policy(found[-1]))
     except ckpt.CheckpointError as e:
         raise PolicyError(str(e)) from None
+    iterations = [int(p.name) for p in found] if average_from is not None else None
     env = tasks.make(config.task, config.env, backend="cpu")
+    source = (str(found[-1]) if iterations is None else
+              f"{run_dir / 'checkpoints'}: the mean of {len(found)} checkpoints, "
+              f"{iterations[0]}…{iterations[-1]}")
     return Policy(kernels=kernels, biases=biases, obs_mean=obs_mean, obs_std=obs_std,
                   reference=env.task.reference,
-                  meta={**task_meta(env, config.env), "source": str(found),
+                  meta={**task_meta(env, config.env), "source": source,
                         "env_steps": int(meta["iteration"]) * _steps_per_iteration(config),
-                        "provenance": _provenance(run_dir, int(meta["iteration"]), config)})
+                        "provenance": _provenance(run_dir, int(meta["iteration"]), config,
+                                                  iterations)})
 
 
-def _provenance(run_dir: Path, iteration: int, config) -> dict:
+def _provenance(run_dir: Path, iteration: int, config, averaged: list[int] | None = None) -> dict:
     """Where a policy comes from, in words that stay true wherever it is copied."""
     try:
         commit = json.loads((run_dir / "config.json").read_text()).get("git_commit", "")
@@ -164,7 +180,8 @@ def _provenance(run_dir: Path, iteration: int, config) -> dict:
         commit = ""
     return {"run": run_dir.name, "iteration": iteration,
             "env_steps": iteration * _steps_per_iteration(config), "task": config.task,
-            "preset": config.get("preset", ""), "git_commit": commit}
+            "preset": config.get("preset", ""), "git_commit": commit,
+            **({} if averaged is None else {"averaged_iterations": averaged})}
 
 
 def _steps_per_iteration(config) -> int:
@@ -210,8 +227,14 @@ def load_file(path: Path) -> Policy:
     return policy
 
 
-def load(source: str | Path | None = None, task: str = "skate") -> Policy:
-    """A run folder, a saved policy, or (None) the shipped policy for `task`."""
+def load(source: str | Path | None = None, task: str = "skate",
+         average_from: int | None = None) -> Policy:
+    """A run folder, a saved policy, or (None) the shipped policy for `task`; `average_from`:
+    a run's checkpoints from that iteration on, averaged (`from_run`)."""
+    if average_from is not None and not (
+            source is not None and (Path(source) / "checkpoints").is_dir()):
+        raise PolicyError(f"average_from = {average_from} averages a run's checkpoints: "
+                          f"{source or 'the shipped policy'} is not a run folder")
     if source is None:
         shipped = SHIPPED / task
         if not (shipped / "policy.json").is_file():
@@ -222,7 +245,7 @@ def load(source: str | Path | None = None, task: str = "skate") -> Policy:
         return policy
     path = Path(source)
     if (path / "config.json").is_file() and (path / "checkpoints").is_dir():
-        return from_run(path)
+        return from_run(path, average_from)
     if path.exists():
         return load_file(path)
     raise PolicyError(f"{path} is neither a run folder nor a policy (no such path)")

@@ -74,11 +74,17 @@ def _complete(path: Path) -> bool:
 
 def latest(directory: Path) -> Path | None:
     """The newest complete checkpoint in `directory`, or None."""
+    done = complete(directory)
+    return done[-1] if done else None
+
+
+def complete(directory: Path) -> list[Path]:
+    """Every complete checkpoint in `directory`, oldest first."""
     directory = Path(directory)
     if not directory.is_dir():
-        return None
-    done = [p for p in directory.iterdir() if p.name.isdigit() and _complete(p)]
-    return max(done, key=lambda p: int(p.name)) if done else None
+        return []
+    return sorted((p for p in directory.iterdir() if p.name.isdigit() and _complete(p)),
+                  key=lambda p: int(p.name))
 
 
 def read_meta(path: Path) -> dict:
@@ -196,3 +202,26 @@ def read_policy(path: Path) -> tuple[list[np.ndarray], list[np.ndarray], np.ndar
         raise CheckpointError(f"checkpoint {path} holds no actor in the expected layout "
                               f"(hidden_<i> kernel/bias, normaliser mean/std): {e}") from None
     return kernels, biases, mean, std, read_meta(path)
+
+
+def read_average_policy(paths: list[Path]) -> tuple[list[np.ndarray], list[np.ndarray],
+                                                    np.ndarray, np.ndarray, dict]:
+    """`read_policy` averaged over checkpoints `paths` of one run, leaf by leaf (the actor's
+    layers and the normaliser's mean and std; the meta of the newest). A PPO run's
+    deterministic policy changes a lot between neighbouring checkpoints and their mean rides
+    better than most of them (tail averaging; docs/reward_audit.md, "Averaged checkpoints")."""
+    if not paths:
+        raise CheckpointError("no checkpoints to average")
+    read = [read_policy(p) for p in paths]
+    kernels, biases, mean, std, meta = read[-1]
+    for name, got in (("kernels", [r[0] for r in read]), ("biases", [r[1] for r in read])):
+        if any([a.shape for a in g] != [a.shape for a in got[-1]] for g in got):
+            raise CheckpointError(f"checkpoints {[str(p) for p in paths]} hold actors of "
+                                  f"different shapes ({name}); average one run's")
+
+    def average(arrays):
+        return np.mean(arrays, axis=0).astype(arrays[-1].dtype)
+
+    return ([average([r[0][i] for r in read]) for i in range(len(kernels))],
+            [average([r[1][i] for r in read]) for i in range(len(biases))],
+            average([r[2] for r in read]), average([r[3] for r in read]), meta)
