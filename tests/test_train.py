@@ -382,3 +382,17 @@ def test_a_run_saved_before_the_curriculum_and_reference_resumes_without_them():
     assert policy_env.gait.double_support == saved["env"]["gait"]["double_support"]
     walk = json.loads(json.dumps(train.make_config("walk", "cpu").to_dict()))
     assert "push_window" not in train_config.from_dict(walk).env.gait
+
+
+def test_a_run_folder_keeps_its_newest_keep_checkpoints_and_refuses_none(tmp_path):
+    from skaterl.train import config as train_config
+    for iteration in (1, 2, 3, 10, 11):
+        ckpt.save(tmp_path, iteration, {"w": np.full(3, float(iteration))}, {"task": "skate"},
+                  keep=2)
+    assert [int(p.name) for p in ckpt.complete(tmp_path)] == [10, 11]
+    assert ckpt.latest(tmp_path).name == "00000011"
+    config = train.make_config("skate", "cpu")
+    assert config.run.keep_checkpoints == 12
+    train.apply_override(config, "run.keep_checkpoints=0")
+    with pytest.raises(ValueError, match=r"run.keep_checkpoints = 0: must be a whole number ≥ 1"):
+        train_config.validate(config)

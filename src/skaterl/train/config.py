@@ -52,7 +52,8 @@ def _ppo(**changes) -> dict:
 
 def _run(**changes) -> dict:
     run = {"runs_dir": "runs", "name": "",          # "" = <task>-<YYYYmmdd-HHMMSS>
-           "checkpoint_every_s": 300.0, "keep_checkpoints": 3,
+           # 12 × 5 min: the last hour, for `--average-from` (3.9 MB each for the skate actor)
+           "checkpoint_every_s": 300.0, "keep_checkpoints": 12,
            "eval_every": 10,                        # iterations (and at the end); 0 = never
            "num_eval_envs": 128, "eval_length": 1000}
     run.update(changes)
@@ -120,6 +121,10 @@ def validate(config) -> None:
             raise ValueError(f"ppo.{key} = {p[key]!r}: must be > 0")
     if not 0 < p.discounting <= 1 or not 0 <= p.gae_lambda <= 1:
         raise ValueError("ppo.discounting and ppo.gae_lambda must lie in (0, 1]")
+    keep = config.run.keep_checkpoints
+    if not (isinstance(keep, int) and keep >= 1):
+        raise ValueError(f"run.keep_checkpoints = {keep!r}: must be a whole number ≥ 1 (the "
+                         "newest checkpoints a run folder keeps)")
     d = config.distributed
     if not 0 <= d.process_id < d.num_processes:
         raise ValueError(f"distributed.process_id = {d.process_id} must be in "
