@@ -162,7 +162,7 @@ def from_run(run_dir: Path, average_from: int | None = None) -> Policy:
     iterations = [int(p.name) for p in found] if average_from is not None else None
     env = tasks.make(config.task, config.env, backend="cpu")
     source = (str(found[-1]) if iterations is None else
-              f"{run_dir / 'checkpoints'}: the mean of {len(found)} checkpoints, "
+              f"run {run_dir.name}: the mean of {len(found)} checkpoints, "
               f"{iterations[0]}…{iterations[-1]}")
     return Policy(kernels=kernels, biases=biases, obs_mean=obs_mean, obs_std=obs_std,
                   reference=env.task.reference,
