@@ -68,16 +68,13 @@ def main() -> None:
           + "| drift °/10 m | pelvis beside the deck in the swing, m |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for run in args.runs:
-        found = ckpt.complete(run / "checkpoints")
         if args.average_from is None:
-            candidates = [(str(int(p.name)), ckpt.read_policy(p)) for p in found]
+            candidates = [(str(int(p.name)), ckpt.read_policy(p))
+                          for p in ckpt.complete(run / "checkpoints")]
         else:
-            candidates = []
-            for start in args.average_from:
-                kept = [p for p in found if int(p.name) >= start]
-                if kept:
-                    candidates.append((f"mean of {len(kept)}, {int(kept[0].name)}…"
-                                      f"{int(kept[-1].name)}", ckpt.read_average_policy(kept)))
+            kept = [ckpt.complete(run / "checkpoints", start) for start in args.average_from]
+            candidates = [(f"mean of {len(k)}, {int(k[0].name)}…{int(k[-1].name)}",
+                           ckpt.read_average_policy(k)) for k in kept if k]
         for label, (kernels, biases, obs_mean, obs_std, _) in candidates:
             records = jax.device_get(rollout(
                 [jnp.asarray(k) for k in kernels], [jnp.asarray(b) for b in biases],

@@ -146,23 +146,20 @@ def from_run(run_dir: Path, average_from: int | None = None) -> Policy:
     found = ckpt.complete(run_dir / "checkpoints")
     if not found:
         raise PolicyError(f"run {run_dir} has no checkpoint yet")
-    if average_from is not None:
-        kept = [p for p in found if int(p.name) >= average_from]
-        if not kept:
-            raise PolicyError(f"average_from = {average_from}: run {run_dir} keeps checkpoints "
-                              f"{int(found[0].name)}…{int(found[-1].name)}; choose one of "
-                              "them or an earlier iteration")
-        found = kept
+    averaged = found[-1:] if average_from is None else ckpt.complete(run_dir / "checkpoints",
+                                                                     average_from)
+    if not averaged:
+        raise PolicyError(f"average_from = {average_from}: run {run_dir} keeps checkpoints "
+                          f"{int(found[0].name)}…{int(found[-1].name)}; choose one of them or "
+                          "an earlier iteration")
     try:
-        kernels, biases, obs_mean, obs_std, meta = (
-            ckpt.read_average_policy(found) if average_from is not None
-            else ckpt.read_policy(found[-1]))
+        kernels, biases, obs_mean, obs_std, meta = ckpt.read_average_policy(averaged)
     except ckpt.CheckpointError as e:
         raise PolicyError(str(e)) from None
-    iterations = [int(p.name) for p in found] if average_from is not None else None
+    iterations = None if average_from is None else [int(p.name) for p in averaged]
     env = tasks.make(config.task, config.env, backend="cpu")
-    source = (str(found[-1]) if iterations is None else
-              f"run {run_dir.name}: the mean of {len(found)} checkpoints, "
+    source = (str(averaged[-1]) if iterations is None else
+              f"run {run_dir.name}: the mean of {len(averaged)} checkpoints, "
               f"{iterations[0]}…{iterations[-1]}")
     return Policy(kernels=kernels, biases=biases, obs_mean=obs_mean, obs_std=obs_std,
                   reference=env.task.reference,
@@ -227,12 +224,15 @@ def load_file(path: Path) -> Policy:
     return policy
 
 
+def _is_run(path: Path) -> bool:
+    return (path / "config.json").is_file() and (path / "checkpoints").is_dir()
+
+
 def load(source: str | Path | None = None, task: str = "skate",
          average_from: int | None = None) -> Policy:
     """A run folder, a saved policy, or (None) the shipped policy for `task`; `average_from`:
     a run's checkpoints from that iteration on, averaged (`from_run`)."""
-    if average_from is not None and not (
-            source is not None and (Path(source) / "checkpoints").is_dir()):
+    if average_from is not None and not (source is not None and _is_run(Path(source))):
         raise PolicyError(f"average_from = {average_from} averages a run's checkpoints: "
                           f"{source or 'the shipped policy'} is not a run folder")
     if source is None:
@@ -244,7 +244,7 @@ def load(source: str | Path | None = None, task: str = "skate",
         policy.meta["source"] = f"shipped policy '{task}' (skaterl/assets/policies/{task})"
         return policy
     path = Path(source)
-    if (path / "config.json").is_file() and (path / "checkpoints").is_dir():
+    if _is_run(path):
         return from_run(path, average_from)
     if path.exists():
         return load_file(path)

@@ -78,12 +78,13 @@ def latest(directory: Path) -> Path | None:
     return done[-1] if done else None
 
 
-def complete(directory: Path) -> list[Path]:
-    """Every complete checkpoint in `directory`, oldest first."""
+def complete(directory: Path, start: int = 0) -> list[Path]:
+    """Every complete checkpoint in `directory` from iteration `start` on, oldest first."""
     directory = Path(directory)
     if not directory.is_dir():
         return []
-    return sorted((p for p in directory.iterdir() if p.name.isdigit() and _complete(p)),
+    return sorted((p for p in directory.iterdir()
+                   if p.name.isdigit() and int(p.name) >= start and _complete(p)),
                   key=lambda p: int(p.name))
 
 
