@@ -333,6 +333,10 @@ def test_a_runs_policy_averaged_over_its_last_checkpoints(smoke_run, exported, t
     assert not np.allclose(averaged.kernels[-1], newer[0][-1])   # an iteration moved the actor
     assert averaged.meta["provenance"]["averaged_iterations"] == [start, int(found[-1].name)]
     assert averaged.meta["provenance"]["iteration"] == int(found[-1].name)
+    name = smoke_run.run_dir.name    # the source names the run, not a local checkpoint path
+    newest = int(found[-1].name)
+    assert averaged.meta["source"] == f"run {name}: the mean of 2 checkpoints, {start}…{newest}"
+    assert policy.load(smoke_run.run_dir).meta["source"] == f"run {name}: checkpoint {newest}"
 
     assert cli_main(["export", str(smoke_run.run_dir), "--average-from", str(start),
                      "--out", str(tmp_path / "policy.onnx")]) == 0

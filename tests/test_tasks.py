@@ -10,7 +10,7 @@ import pytest
 
 from skaterl import tasks
 from skaterl.tasks import config as task_config
-from skaterl.tasks import gait
+from skaterl.tasks import frames, gait
 from skaterl.tasks import rewards as R
 
 
@@ -147,6 +147,28 @@ def test_the_deck_roll_term_charges_the_decks_roll_on_its_trucks_squared():
     paid = np.array([m["reward/deck_roll"] for _, _, m in history])
     assert np.max(np.abs(roll)) > 0.01
     np.testing.assert_allclose(paid, -100.0 * roll ** 2 * env.dt, rtol=1e-4, atol=1e-9)
+
+
+def test_the_pelvis_beside_the_deck_foot_is_charged_only_in_the_swing():
+    """Standing on both feet through a cycle, the term pays 0 in the double support and
+    scale · y² · dt in the swing, y the pelvis from the right sole across the heading frame."""
+    config = _quiet("skate", reference="none")
+    config.reward.scales.pelvis_beside_deck_foot = -100.0
+    env = tasks.make("skate", config)
+    state, step = env.reset(jax.random.PRNGKey(0)), jax.jit(env.step)
+    paid, expected, swing = [], [], []
+    for _ in range(int(round(1.75 / env.dt))):
+        state = step(state, jnp.zeros(12))
+        r = env._read(state.pipeline_state.measurements)
+        y = float(frames.to_heading(r.base_pos - r.sole_pos[1], r.yaw)[1])
+        swing.append(float(state.metrics["left_swing"]) > 0)
+        paid.append(float(state.metrics["reward/pelvis_beside_deck_foot"]))
+        expected.append(-100.0 * y * y * env.dt if swing[-1] else 0.0)
+    swing = np.array(swing)
+    assert swing.any() and not swing.all()
+    np.testing.assert_allclose(paid, expected, rtol=1e-4, atol=1e-9)
+    # between the feet, the pelvis stands ~10 cm from the deck foot
+    assert -np.mean(np.array(paid)[swing]) / (100.0 * env.dt) > 0.05 ** 2
 
 
 def test_lifting_the_right_foot_off_the_deck_ends_the_episode_after_max_off_time(skate):

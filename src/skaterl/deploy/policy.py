@@ -158,8 +158,8 @@ def from_run(run_dir: Path, average_from: int | None = None) -> Policy:
         raise PolicyError(str(e)) from None
     iterations = None if average_from is None else [int(p.name) for p in averaged]
     env = tasks.make(config.task, config.env, backend="cpu")
-    source = (str(averaged[-1]) if iterations is None else
-              f"run {run_dir.name}: the mean of {len(averaged)} checkpoints, "
+    source = (f"run {run_dir.name}: checkpoint {int(meta['iteration'])}" if iterations is None
+              else f"run {run_dir.name}: the mean of {len(averaged)} checkpoints, "
               f"{iterations[0]}…{iterations[-1]}")
     return Policy(kernels=kernels, biases=biases, obs_mean=obs_mean, obs_std=obs_std,
                   reference=env.task.reference,

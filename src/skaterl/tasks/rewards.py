@@ -163,6 +163,13 @@ def deck_roll(roll):
     return jnp.square(roll)
 
 
+def pelvis_beside_deck_foot(pelvis_from_sole_y, swing):
+    """y², m², of the pelvis from the right sole across the heading frame (level) while the
+    clock swings the left foot: on one foot the rider's weight (its pelvis: the upper body is
+    fixed) beside the foot it stands on; 0 in the double support."""
+    return jnp.where(swing > 0, jnp.square(pelvis_from_sole_y), 0.0)
+
+
 def push_foot_load(foot_force, share_max):
     """max(F_left / (F_left + F_right) − share_max, 0)²: the share of the soles' load the left
     (push) foot carries beyond `share_max`; 0 while it carries no more, or is up."""

@@ -81,6 +81,15 @@ def _skate_terms() -> dict[str, RewardTerm]:
         # (docs/reward_audit.md, "r11–r15").
         "left_foot_load": RewardTerm(R.push_foot_load, 0.0, lambda s: (
             s.readings.foot_force, s.reward.left_load_share_max)),
+        # (choice) Off by default. r28 (a pose that stands taller on the deck leg) pushes about
+        # once a cycle but lifts its left foot with the pelvis 5–16 cm beside the deck foot,
+        # towards the push side, more with every cycle, and falls that way in its third swing
+        # (`bench/fall_trace.py`); r24 falls the other way. This charges the pelvis's distance
+        # across the deck from the deck foot while the left foot should be up
+        # (docs/reward_audit.md, "Where the pelvis stands on one foot").
+        "pelvis_beside_deck_foot": RewardTerm(R.pelvis_beside_deck_foot, 0.0, lambda s: (
+            to_heading(s.readings.base_pos - s.readings.sole_pos[1], s.readings.yaw)[1],
+            s.swing[0])),
         # as the torso-rate term r4
         "right_foot_rotation_on_deck": RewardTerm(R.right_foot_rotation_on_deck, -0.1,
                                                   lambda s: (s.readings.task["deck_angvel"][:2],
