@@ -239,8 +239,9 @@ class LeggedTask(Env):
         info.update(task.track(readings, info, jnp))
         fell = task.fell(readings, jnp) | task_ended
         step = Step(task, readings, action, info, swing, in_contact, fell)
+        # a term weighted 0 is not computed (0 · x is not 0 to XLA: it stays in the step)
         terms = {name: term.func(*term.inputs(step)) for name, term in self.terms.items()
-                 if name in self._scales}
+                 if self._scales.get(name, 0.0) != 0.0}
         reward = R.total(terms, self._scales, self.dt, self.config.reward.clip_at_zero)
         info.update(last_action=action, joint_vel_2=info["joint_vel_1"],
                     joint_vel_1=readings.joint_vel, in_contact=in_contact,
@@ -291,7 +292,8 @@ class LeggedTask(Env):
 
         # Start from the metrics the state carries: wrappers (Brax's EvalWrapper) add their own.
         metrics = dict(state.metrics)
-        metrics.update({f"reward/{k}": self._scales[k] * v * self.dt for k, v in terms.items()})
+        metrics.update({f"reward/{k}": self._scales[k] * terms[k] * self.dt if k in terms
+                        else jnp.zeros(()) for k in self._scales})
         metrics.update(terminated=terminated.astype(jnp.float32),
                        reward_clipped=(sum(metrics[f"reward/{k}"] for k in terms) < 0).astype(
                            jnp.float32),
