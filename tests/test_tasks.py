@@ -171,6 +171,36 @@ def test_the_pelvis_beside_the_deck_foot_is_charged_only_in_the_swing():
     assert -np.mean(np.array(paid)[swing]) / (100.0 * env.dt) > 0.05 ** 2
 
 
+def test_the_pelvis_is_paid_for_standing_where_the_push_stands_it():
+    """Following the push (zero action) through a cycle, `pelvis_beside_tracking` pays
+    scale · exp(−(y − y*)² / σ) · dt, y the pelvis from the right sole across the heading frame
+    and y* the reference's at the step's clock: between the feet while both push, over the
+    deck foot before and through the swing."""
+    config = _quiet("skate")
+    config.reward.scales.pelvis_beside_tracking = 2.0
+    env = tasks.make("skate", config)
+    sigma = config.reward.pelvis_beside_sigma
+    state, step = env.reset(jax.random.PRNGKey(0)), jax.jit(env.step)
+    paid, expected, targets = [], [], []
+    for _ in range(int(round(1.75 / env.dt))):
+        state = step(state, jnp.zeros(12))
+        if float(state.done):        # unbalanced, the push alone falls in its swing
+            break
+        r = env._read(state.pipeline_state.measurements)
+        y = float(frames.to_heading(r.base_pos - r.sole_pos[1], r.yaw)[1])
+        target = float(env.task.reference.pelvis_beside(state.info["phase"],
+                                                        state.info["command"][0]))
+        targets.append(target)
+        paid.append(float(state.metrics["reward/pelvis_beside_tracking"]))
+        expected.append(2.0 * np.exp(-(y - target) ** 2 / sigma) * env.dt)
+    np.testing.assert_allclose(paid, expected, rtol=1e-4, atol=1e-9)
+    half_gap = -env.task.right_sole_home_y
+    assert max(targets) == pytest.approx(half_gap, abs=2e-3)
+    assert min(targets) == pytest.approx(half_gap - config.gait.weight_shift, abs=2e-3)
+    assert len(paid) > 0.75 / env.dt                 # through the double support
+    assert np.mean(paid) > 0.5 * 2.0 * env.dt       # the push itself stands it near there
+
+
 def test_lifting_the_right_foot_off_the_deck_ends_the_episode_after_max_off_time(skate):
     env, reset, step = skate
     right_knee = 9                              # leg_right_4 in PAL order; +1 bends it

@@ -228,6 +228,8 @@ class Reference:
     speeds: np.ndarray      # (S,) m/s, evenly spaced
     offsets: np.ndarray     # (S, P, 12) rad
     pelvis: np.ndarray | None = None   # (S, P, 2) m, rad; a policy file keeps no pelvis
+    beside: np.ndarray | None = None   # (S, P) m, the pelvis from the right sole across the
+                                       # heading frame, + towards the left foot
 
     @classmethod
     def push(cls, stance: kinematics.Stance, double_support: float, single_support: float,
@@ -243,12 +245,15 @@ class Reference:
         def sample(t, speed):
             foot, moved, up, rolled = push_pose(stance, t, speed, double_support,
                                                 single_support, shift, rise, roll, window)
-            return leg_angles(stance, foot, moved, up, rolled) - home, (up, rolled)
+            # the soles stand at y + moved in the level frame about the pelvis (`leg_angles`)
+            beside = -(stance.right_sole_xy[1] + moved)
+            return leg_angles(stance, foot, moved, up, rolled) - home, (up, rolled), beside
 
         rows = [[sample(k / PHASES * period, speed) for k in range(PHASES)] for speed in SPEEDS]
-        offsets = np.array([[a for a, _ in row] for row in rows], np.float32)
-        pelvis = np.array([[p for _, p in row] for row in rows], np.float32)
-        return cls(np.asarray(SPEEDS, np.float32), offsets, pelvis)
+        offsets = np.array([[a for a, _, _ in row] for row in rows], np.float32)
+        pelvis = np.array([[p for _, p, _ in row] for row in rows], np.float32)
+        beside = np.array([[b for _, _, b in row] for row in rows], np.float32)
+        return cls(np.asarray(SPEEDS, np.float32), offsets, pelvis, beside)
 
     def offset(self, phase, speed, xp=np, elapsed=None):
         """(12,) rad at gait phase φ ∈ [0, 1) and commanded speed (m/s, clipped to the table),
@@ -267,6 +272,14 @@ class Reference:
             return zero, zero
         out = self._lookup(self.pelvis, phase, speed, xp)
         return out[..., 0], out[..., 1]
+
+    def pelvis_beside(self, phase, speed, xp=np):
+        """m the table's pelvis stands from the right sole across the heading frame (+ towards
+        the left foot) at gait phase φ and commanded speed: the home stance's half gap between
+        the soles in the double support, ~0 over the deck foot in the swing."""
+        if self.beside is None:
+            raise ValueError("this reference table keeps no pelvis (a policy file's)")
+        return self._lookup(self.beside[..., None], phase, speed, xp)[..., 0]
 
     def _lookup(self, values, phase, speed, xp):
         table = xp.asarray(values)

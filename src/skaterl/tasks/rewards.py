@@ -170,6 +170,13 @@ def pelvis_beside_deck_foot(pelvis_from_sole_y, swing):
     return jnp.where(swing > 0, jnp.square(pelvis_from_sole_y), 0.0)
 
 
+def pelvis_beside_tracking(pelvis_from_sole_y, target_y, sigma):
+    """exp(−(y − y*)² / σ), σ in m²: the pelvis from the right sole across the heading frame
+    against where the push reference stands it at this step's clock (`Reference.pelvis_beside`):
+    between the feet while both push, over the deck foot before and while the left one swings."""
+    return jnp.exp(-jnp.square(pelvis_from_sole_y - target_y) / sigma)
+
+
 def push_foot_load(foot_force, share_max):
     """max(F_left / (F_left + F_right) − share_max, 0)²: the share of the soles' load the left
     (push) foot carries beyond `share_max`; 0 while it carries no more, or is up."""

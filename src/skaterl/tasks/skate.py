@@ -90,6 +90,18 @@ def _skate_terms() -> dict[str, RewardTerm]:
         "pelvis_beside_deck_foot": RewardTerm(R.pelvis_beside_deck_foot, 0.0, lambda s: (
             to_heading(s.readings.base_pos - s.readings.sole_pos[1], s.readings.yaw)[1],
             s.swing[0])),
+        # (choice) Off by default. r28 lifts its left foot with the pelvis 14–18 cm from the
+        # deck's centre line, where its push reference stands it over the deck foot (~1 cm): its
+        # weight stays between the feet through the double support, and the lean grows every
+        # cycle over ~5 s, longer than the 2 s horizon, until it falls in the third swing. The
+        # charge in the swing (above) came while it already fell, on steps the clip at 0 mostly
+        # silenced; this pays for standing where the reference stands the pelvis at every step
+        # of the cycle, the weight back over the deck foot before the lift-off included
+        # (docs/reward_audit.md, "The pelvis where the push stands it").
+        "pelvis_beside_tracking": RewardTerm(R.pelvis_beside_tracking, 0.0, lambda s: (
+            to_heading(s.readings.base_pos - s.readings.sole_pos[1], s.readings.yaw)[1],
+            s.task.pelvis_beside_target(s.info, frames._jnp()),
+            s.reward.pelvis_beside_sigma)),
         # as the torso-rate term r4
         "right_foot_rotation_on_deck": RewardTerm(R.right_foot_rotation_on_deck, -0.1,
                                                   lambda s: (s.readings.task["deck_angvel"][:2],
@@ -214,6 +226,8 @@ class Skate(Task):
         config.reward.air_time = {"threshold": 0.5,   # s: half the commanded 1.0 s swing
                                   "cap": 1.0}         # s: the commanded swing
         config.reward.right_foot_speed_cap = 1.0   # (m/s)², the top command squared
+        config.reward.pelvis_beside_sigma = 0.01   # m² (choice): 10 cm from where the push
+        # stands the pelvis pays e⁻¹ of `pelvis_beside_tracking`, r28's 15 cm still a tenth
         config.reward.right_foot_speed_relative_to_deck = True
         # (choice) The right foot's stance clock (r11) reads its speed over the deck, the frame
         # it stands in; in the world frame r11 would fight r3 and deck tracking whenever the
@@ -251,6 +265,7 @@ class Skate(Task):
             task_config.fail("gait.push_window", self.push_window,
                              f"choose one of {', '.join(reference.WINDOWS)}")
         stance = scenes.balanced_stance(self.scene)
+        self.right_sole_home_y = float(stance.right_sole_xy[1])
         half_gap = (stance.left_sole_xy[1] - stance.right_sole_xy[1]) / 2
         if not 0 <= config.gait.weight_shift <= half_gap:
             task_config.fail("gait.weight_shift", config.gait.weight_shift,
@@ -294,6 +309,9 @@ class Skate(Task):
         if not c.reward.deck_tracking_average_s >= 0:
             task_config.fail("reward.deck_tracking_average_s", c.reward.deck_tracking_average_s,
                              "must be ≥ 0 s (0: the instantaneous velocity)")
+        if not c.reward.pelvis_beside_sigma > 0:
+            task_config.fail("reward.pelvis_beside_sigma", c.reward.pelvis_beside_sigma,
+                             "must be > 0 m²")
         if not c.reward.deck_tracking_sigma > 0:
             task_config.fail("reward.deck_tracking_sigma", c.reward.deck_tracking_sigma,
                              "must be > 0")
@@ -369,6 +387,13 @@ class Skate(Task):
         if self.reference is None:
             return super().pelvis_target(info, xp)
         return self.reference.pelvis_pose(info["phase"], info["command"][0], xp)
+
+    def pelvis_beside_target(self, info, xp):
+        """m the push stands the pelvis from the right sole across the heading frame at the
+        step's clock and command (`Reference.pelvis_beside`); the home stance's without one."""
+        if self.reference is None:
+            return xp.asarray(-self.right_sole_home_y, xp.float32)
+        return self.reference.pelvis_beside(info["phase"], info["command"][0], xp)
 
     def swing_scale(self, info, xp):
         """The curriculum's scale × the left swing's stretch at the commanded speed (`reach`)."""
