@@ -1,5 +1,5 @@
 """Eval every checkpoint of one or more runs on the same worlds: survival, deck speed, clock
-agreement, touchdowns, air time and heading drift per commanded speed (nominal physics, or the
+agreement, touchdowns, air time, heading drift and seconds up per commanded speed (nominal physics, or the
 trucks of the curriculum's stiff start; the deterministic policy).
 
     python bench/checkpoint_sweep.py runs/skate-r7 [runs/skate-r6 ...] [--episodes 16]
@@ -64,9 +64,9 @@ def main() -> None:
         return jax.lax.scan(step, state, None, length=config.episode_length)[1]
 
     print("| run | iteration | survival at " + " / ".join(f"{s:.1f}" for s in speeds)
-          + " m/s | mean | deck m/s | clock agreement | touchdowns a cycle | air s a swing "
+          + " m/s | mean | s up at each speed | deck m/s | clock agreement | touchdowns a cycle | air s a swing "
           + "| drift °/10 m | pelvis beside the deck in the swing, m |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for run in args.runs:
         if args.average_from is None:
             candidates = [(str(int(p.name)), ckpt.read_policy(p))
@@ -94,6 +94,7 @@ def main() -> None:
             survival = [r["survival_rate"] for r in rows]
             print(f"| {run.name} | {label} | "
                   + " / ".join(f"{s:.2f}" for s in survival) + f" | {np.mean(survival):.2f} | "
+                  + " / ".join(f"{r['mean_episode_s']:.1f}" for r in rows) + " | "
                   + span("mean_deck_speed_mps", "{:.2f}") + " | "
                   + span("clock_agreement", "{:.2f}") + " | "
                   + span("pushes_per_cycle", "{:.1f}") + " | "
