@@ -272,6 +272,7 @@ def test_shoves_change_the_base_velocity_when_switched_on():
     ({"sim_dt": -0.004}, "sim_dt"),
     ({"ctrl_dt": 0.021}, "whole number"),
     ({"episode_length": 0}, "episode_length"),
+    ({"reward.pelvis_beside_sigma": 0.0}, r"reward.pelvis_beside_sigma = 0.0: must be > 0 m²"),
     ({"action_scale_factor.right": (1.0,) * 5}, r"action_scale_factor.right = \(1.0, 1.0, 1.0, "
                                                  r"1.0, 1.0\): must be 6 factors > 0"),
     ({"action_scale_factor.left": (1.0, 1.0, 0.0, 1.0, 1.0, 1.0)}, "action_scale_factor.left"),
