@@ -511,6 +511,33 @@ def test_the_weight_shift_is_whole_in_the_air_gone_mid_plant_and_smooth():
         tasks.make("skate", config)
 
 
+def test_a_held_weight_shift_keeps_the_pelvis_towards_the_deck_foot_while_both_push():
+    """`gait.stance_shift` keeps that share of the weight shift through the double support:
+    0 puts the pelvis back between the soles mid-plant, 1 keeps it over the deck foot all the
+    cycle (where the left leg reaches the ground: cut only late in a long stroke), and the
+    pelvis the push reference stands (`Reference.pelvis_beside`) follows it. Out of [0, 1] is
+    refused by name."""
+    from skaterl.tasks import reference
+
+    config = _quiet("skate")
+    config.gait.weight_shift = 0.11
+    ds, ss = config.gait.double_support, config.gait.single_support
+    mid_plant = [reference.weight_shift(ds / 2, 0.2, ds, ss, 0.11, "full", hold)
+                 for hold in (0.0, 0.5, 1.0)]
+    assert mid_plant == pytest.approx([0.0, 0.055, 0.11])
+    half_gap = 0.11
+    phases = np.linspace(0.0, 1.0, 200, endpoint=False)
+    for hold, farthest in ((0.0, half_gap), (0.5, half_gap / 2), (1.0, 0.0)):
+        config.gait.stance_shift = hold
+        ref = tasks.make("skate", config).task.reference
+        beside = ref.pelvis_beside(phases, np.full_like(phases, 0.2))
+        assert beside.max() == pytest.approx(farthest, abs=2e-3)
+        assert beside.min() == pytest.approx(0.0, abs=2e-3)      # over it in the swing
+    config.gait.stance_shift = 1.5
+    with pytest.raises(ValueError, match=r"gait.stance_shift = 1.5: must be in \[0, 1\]"):
+        tasks.make("skate", config)
+
+
 def test_a_weight_shift_over_the_deck_foot_is_cut_where_the_left_leg_cannot_reach():
     """`gait.weight_shift` may stand the pelvis right over the deck foot (half the soles'
     gap): the push then keeps it mid-swing at every speed, where the pose's CoM stands over

@@ -88,10 +88,12 @@ def push_foot(t: float, speed: float, double_support: float, single_support: flo
 
 
 def weight_shift(t: float, speed: float, double_support: float, single_support: float,
-                 size: float, window: str = "full") -> float:
+                 size: float, window: str = "full", hold: float = 0.0) -> float:
     """How far (m) the pelvis stands towards the deck foot at time t (s) of the push: `size`
     while the left foot is in the air, eased (smoothstep over `SHIFT_EASE_S`) out after the left
-    sole lands and back in before it lifts, so a short plant (`reach`) never fully returns."""
+    sole lands to `hold` · `size` and back in before it lifts, so a short plant (`reach`) never
+    fully returns. `hold` 0: back between the feet while both push; 1: over the deck foot
+    all the cycle."""
     period = double_support + single_support
     phase = t % period
     landing = double_support - float(contact_time(speed, double_support, window))
@@ -99,7 +101,7 @@ def weight_shift(t: float, speed: float, double_support: float, single_support: 
         return size
     planted = min(_smoothstep((phase - landing) / SHIFT_EASE_S),
                   _smoothstep((double_support - phase) / SHIFT_EASE_S))
-    return size * (1.0 - planted)
+    return size * (1.0 - (1.0 - hold) * planted)
 
 
 def air_lift(t: float, speed: float, double_support: float, single_support: float,
@@ -123,17 +125,20 @@ def _smoothstep(u: float) -> float:
 
 
 def pelvis_pose(t: float, speed: float, double_support: float, single_support: float,
-                shift: float, rise: float, roll: float, window: str = "full"):
+                shift: float, rise: float, roll: float, window: str = "full",
+                hold: float = 0.0):
     """(m towards the deck foot, m up, rad rolled over it) of the push's pelvis at time t (s):
-    the shift and the roll as `weight_shift` eases them, the rise as `air_lift` does."""
+    the shift and the roll as `weight_shift` eases them (the shift with `hold` of it kept
+    while both feet push, the roll none), the rise as `air_lift` does."""
+    moved = weight_shift(t, speed, double_support, single_support, shift, window, hold)
     over = weight_shift(t, speed, double_support, single_support, 1.0, window)
     lift = air_lift(t, speed, double_support, single_support, window)
-    return over * shift, lift * rise, over * roll
+    return moved, lift * rise, over * roll
 
 
 def push_pose(stance: kinematics.Stance, t: float, speed: float, double_support: float,
               single_support: float, shift: float, rise: float, roll: float,
-              window: str = "full") -> tuple[LeftFoot, float, float, float]:
+              window: str = "full", hold: float = 0.0) -> tuple[LeftFoot, float, float, float]:
     """The push at time t (s): the left sole as `push_foot` puts it, and the pelvis's (shift,
     rise, roll) as `pelvis_pose` eases them, the shift cut to what the left leg reaches. A shift
     that stands the pelvis over the deck foot (`gait.weight_shift` up to half the soles' gap)
@@ -141,14 +146,15 @@ def push_pose(stance: kinematics.Stance, t: float, speed: float, double_support:
     still on the ground. There the pelvis stands as far over as that leg allows, and the cut
     comes and goes no faster than the weight shift's own ease (`SHIFT_EASE_S`), so the pelvis
     does not jerk sideways as the sole lifts. Raises ValueError where the pose is out of reach
-    even without a shift."""
+    even without a shift. `hold`: the share of the shift kept while both feet push
+    (`weight_shift`)."""
     period = double_support + single_support
     foot = push_foot(t, speed, double_support, single_support, window=window)
     moved, up, rolled = pelvis_pose(t, speed, double_support, single_support, shift, rise,
-                                    roll, window)
+                                    roll, window, hold)
     if shift > 0.0:
         cut = _shift_cut(stance, float(speed), double_support, single_support, float(shift),
-                         float(rise), float(roll), window)
+                         float(rise), float(roll), window, float(hold))
         if cut.any():
             moved -= float(np.interp(t % period, np.linspace(0.0, period, PHASES + 1),
                                      np.append(cut, cut[0])))
@@ -158,7 +164,7 @@ def push_pose(stance: kinematics.Stance, t: float, speed: float, double_support:
 
 @functools.lru_cache(maxsize=64)
 def _shift_cut(stance, speed, double_support, single_support, shift, rise, roll,
-               window) -> np.ndarray:
+               window, hold=0.0) -> np.ndarray:
     """How much (m) of the pelvis's shift, as `pelvis_pose` eases it, is cut at each of
     PHASES samples of a cycle: to the left leg's reach, and then to a slope of at most the
     ease's steepest, 1.5 · shift / SHIFT_EASE_S (a smoothstep's). 0 where the legs reach."""
@@ -168,7 +174,7 @@ def _shift_cut(stance, speed, double_support, single_support, shift, rise, roll,
     for t in times:
         foot = push_foot(t, speed, double_support, single_support, window=window)
         moved, up, rolled = pelvis_pose(t, speed, double_support, single_support, shift, rise,
-                                        roll, window)
+                                        roll, window, hold)
         eased.append(moved)
         reached.append(_reachable(stance, foot, moved, up, rolled))
     eased, reached = np.asarray(eased), np.asarray(reached)
@@ -234,17 +240,19 @@ class Reference:
     @classmethod
     def push(cls, stance: kinematics.Stance, double_support: float, single_support: float,
              window: str = "full", shift: float = 0.0, rise: float = 0.0,
-             roll: float = 0.0) -> Reference:
+             roll: float = 0.0, hold: float = 0.0) -> Reference:
         """The push's table. While the left foot is in the air the pelvis stands `shift` (m)
         towards the deck foot and rolled `roll` (rad) over it (both as `weight_shift` eases
         them), and `rise` (m) higher once the sole is off the ground (`air_lift`): on one leg
-        the deck foot's knee then bends less and its hip roll carries less of the weight."""
+        the deck foot's knee then bends less and its hip roll carries less of the weight.
+        `hold` of the shift stays while both feet push (`weight_shift`)."""
         period = double_support + single_support
         home = leg_angles(stance, LeftFoot(0.0, 0.0, 0.0))
 
         def sample(t, speed):
             foot, moved, up, rolled = push_pose(stance, t, speed, double_support,
-                                                single_support, shift, rise, roll, window)
+                                                single_support, shift, rise, roll, window,
+                                                hold)
             # the soles stand at y + moved in the level frame about the pelvis (`leg_angles`)
             beside = -(stance.right_sole_xy[1] + moved)
             return leg_angles(stance, foot, moved, up, rolled) - home, (up, rolled), beside

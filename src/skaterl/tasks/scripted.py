@@ -86,7 +86,7 @@ class Replay:
         shift, rise, roll = (push_pose(self.stance, t, speed, g.double_support,
                                        g.single_support, g.weight_shift,
                                        g.get("swing_rise", 0.0), g.get("swing_roll", 0.0),
-                                       g.push_window)[1:]
+                                       g.push_window, g.get("stance_shift", 0.0))[1:]
                              if motion == "push" else (0.0, 0.0, 0.0))
         x = speed * t
         q = self.home.copy()

@@ -177,6 +177,13 @@ class Skate(Task):
         # docs/reward_audit.md, "On one leg").
         config.gait.swing_rise = 0.07          # m
         config.gait.swing_roll = 0.15          # rad, right side down
+        # Of the weight shift, the share the push reference keeps while both feet push
+        # (`tasks.reference.weight_shift`): 0 puts the pelvis back between the feet in the
+        # double support, so it must move the whole shift over the deck foot in the 0.25 s
+        # before each lift-off, which r28 never learnt to do (docs/reward_audit.md, "How r28
+        # falls"); 1 keeps it over the deck foot all the cycle, the push foot a light outrigger
+        # (the left leg reaches the ground there: `Reference.push` cuts what it cannot).
+        config.gait.stance_shift = 0.0
         config.command.lin_vel_x = (0.15, 1.05)   # m/s (skate paper: [0, 1]; ours covers the
                                                   # 0.2–1.0 m/s eval grid with a margin)
         config.command.lin_vel_y = (0.0, 0.0)
@@ -271,13 +278,17 @@ class Skate(Task):
             task_config.fail("gait.weight_shift", config.gait.weight_shift,
                              f"must be in [0, {half_gap:.2f}] m (0: the pelvis between the "
                              f"soles, {half_gap:.2f}: over the deck foot)")
+        if not 0 <= config.gait.stance_shift <= 1:
+            task_config.fail("gait.stance_shift", config.gait.stance_shift,
+                             "must be in [0, 1] of the weight shift (0: between the soles "
+                             "while both push, 1: over the deck foot all the cycle)")
         self.reference = None
         if self.reference_name == "push":
             g = config.gait
             try:
                 self.reference = reference.Reference.push(
                     stance, g.double_support, g.single_support, self.push_window,
-                    g.weight_shift, g.swing_rise, g.swing_roll)
+                    g.weight_shift, g.swing_rise, g.swing_roll, g.stance_shift)
             except ValueError as e:   # the stance IK: a sole out of reach or a joint limit
                 task_config.fail("gait.weight_shift / swing_rise / swing_roll",
                                  (g.weight_shift, g.swing_rise, g.swing_roll),
