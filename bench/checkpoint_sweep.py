@@ -1,6 +1,6 @@
 """Eval every checkpoint of one or more runs on the same worlds: survival, deck speed, clock
-agreement, touchdowns, air time, heading drift and seconds up per commanded speed (nominal physics, or the
-trucks of the curriculum's stiff start; the deterministic policy).
+agreement, touchdowns, air time, heading drift and seconds up per commanded speed (nominal
+physics, or the trucks of the curriculum's stiff start; the deterministic policy).
 
     python bench/checkpoint_sweep.py runs/skate-r7 [runs/skate-r6 ...] [--episodes 16]
         [--stiff-trucks 4] [--average-from ITER ...]
@@ -64,7 +64,8 @@ def main() -> None:
         return jax.lax.scan(step, state, None, length=config.episode_length)[1]
 
     print("| run | iteration | survival at " + " / ".join(f"{s:.1f}" for s in speeds)
-          + " m/s | mean | s up at each speed | deck m/s | clock agreement | touchdowns a cycle | air s a swing "
+          + " m/s | mean | s up at each speed | deck m/s | clock agreement | touchdowns a cycle "
+          + "| air s a swing "
           + "| drift °/10 m | pelvis beside the deck in the swing, m |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for run in args.runs:
