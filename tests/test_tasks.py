@@ -273,6 +273,8 @@ def test_shoves_change_the_base_velocity_when_switched_on():
     ({"ctrl_dt": 0.021}, "whole number"),
     ({"episode_length": 0}, "episode_length"),
     ({"reward.pelvis_beside_sigma": 0.0}, r"reward.pelvis_beside_sigma = 0.0: must be > 0 m²"),
+    ({"servo_force_limits": "v2"}, r"servo_force_limits = 'v2': must be one of urdf_v1, "
+                                   r"pal_mjlab"),
     ({"action_scale_factor.right": (1.0,) * 5}, r"action_scale_factor.right = \(1.0, 1.0, 1.0, "
                                                  r"1.0, 1.0\): must be 6 factors > 0"),
     ({"action_scale_factor.left": (1.0, 1.0, 0.0, 1.0, 1.0, 1.0)}, "action_scale_factor.left"),
@@ -304,6 +306,35 @@ def test_each_leg_joint_moves_its_servo_target_by_its_own_action_scale():
     want[0], want[11] = 0.01, 0.04
     np.testing.assert_allclose(moved, want, atol=1e-6)
     assert policy.task_meta(env, config)["action_scale"] == pytest.approx(list(want * 10))
+
+
+def test_the_servo_force_limits_are_the_configured_sources_in_training_and_deploy_sim():
+    """`servo_force_limits` sets every leg servo's torque limit, in the task's model and in
+    deploy-sim's plain MuJoCo alike; a run saved before the key rides on URDF v1's."""
+    from skaterl.deploy import policy, sim2sim
+    from skaterl.specs import reemc
+    config = _quiet("skate")
+    env = tasks.make("skate", config)
+    knee = env.model.actuator("leg_right_4").id
+    assert env.model.actuator_forcerange[knee, 1] == pytest.approx(140.4)     # URDF v1
+    config.servo_force_limits = "pal_mjlab"
+    strong = tasks.make("skate", config)
+    limits = {strong.model.actuator(n.removesuffix("_joint")).name:
+              strong.model.actuator(n.removesuffix("_joint")).forcerange[1]
+              for n in reemc.LEG_JOINT_NAMES}
+    assert limits["leg_left_4"] == limits["leg_right_4"] == pytest.approx(284.0)
+    assert limits["leg_left_3"] == pytest.approx(127.0)
+    assert limits["leg_right_2"] == pytest.approx(76.0)
+    shipped = policy.load(None)                     # saved before the key: URDF v1's
+    assert "servo_force_limits" not in shipped.meta["env_config"]
+    runner = sim2sim.Runner(shipped, sim_dt=0.002)
+    assert runner.model.actuator_forcerange[runner._ctrl[9], 1] == pytest.approx(140.4)
+    env_config = {**shipped.meta["env_config"], "servo_force_limits": "pal_mjlab"}
+    runner = sim2sim.Runner(dataclasses.replace(shipped, meta={**shipped.meta,
+                                                               "env_config": env_config}),
+                            sim_dt=0.002)
+    np.testing.assert_allclose(runner.model.actuator_forcerange[runner._ctrl],
+                               strong.model.actuator_forcerange[strong._ctrl_idx])
 
 
 def test_unknown_reward_term_and_task_are_refused():

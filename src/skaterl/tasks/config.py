@@ -13,6 +13,7 @@ import ml_collections
 import numpy as np
 
 from skaterl.models import scene
+from skaterl.specs import reemc
 
 # Domain-randomisation groups, each switched on and off by its `enabled` key.
 RANDOMISATION_SWITCHES = ("friction", "robot_masses", "board_mass", "truck_stiffness",
@@ -29,6 +30,7 @@ def base_config() -> ml_collections.ConfigDict:
         # knee, ankle pitch, ankle roll): a joint's own reach and training noise, e.g. the
         # servo's effort / kp (pal_mjlab's rule; `bench/action_scales.py`). 1: all alike.
         "action_scale_factor": {"left": (1.0,) * 6, "right": (1.0,) * 6},
+        "servo_force_limits": "urdf_v1",   # the leg servos' torque limits (SERVO_FORCE_LIMITS)
         "reference": "none",         # a motion the action is added to (`tasks.reference`)
         "gait": {"double_support": 0.35, "single_support": 0.75,   # s (walking paper)
                  "relax": 0.1},      # fraction of a segment used by each clock edge (Singh)
@@ -100,6 +102,23 @@ def base_config() -> ml_collections.ConfigDict:
     })
 
 
+# N·m each leg servo may give, by joint (hip yaw, hip roll, hip pitch, knee, ankle pitch,
+# ankle roll), both legs alike (reemc.md §3b, §8a). "urdf_v1": PAL's URDF leg version v1, the
+# [UW] robot's (the model's own, `specs.reemc`). "pal_mjlab": PAL's REEM-C MJCF for RL, by the
+# skate paper's first author, which the paper's simulation may have shared; where its figures
+# come from is not documented, and the knee's and hip pitch's are twice v1's.
+SERVO_FORCE_LIMITS = {"urdf_v1": reemc.LEG_EFFORT_V1, "pal_mjlab": reemc.LEG_EFFORT_PAL_MJLAB}
+
+
+def set_servo_force_limits(model, config) -> None:
+    """Sets the leg servos' force ranges of a compiled MjModel to `config.servo_force_limits`
+    (the task's model and deploy-sim's alike)."""
+    limits = SERVO_FORCE_LIMITS[config.servo_force_limits]
+    for name in reemc.LEG_JOINT_NAMES:
+        effort = limits[int(name.split("_")[2]) - 1]       # leg_<side>_<1..6>_joint
+        model.actuator(name.removesuffix("_joint")).forcerange[:] = (-effort, effort)
+
+
 def fail(key: str, value, allowed: str):
     raise ValueError(f"config {key} = {value!r}: {allowed}")
 
@@ -139,6 +158,9 @@ def validate(config, reward_terms: tuple[str, ...]) -> None:
             fail(f"action_scale_factor.{side}", factors,
                  "must be 6 factors > 0 (hip yaw, hip roll, hip pitch, knee, ankle pitch, "
                  "ankle roll)")
+    if config.servo_force_limits not in SERVO_FORCE_LIMITS:
+        fail("servo_force_limits", config.servo_force_limits,
+             f"must be one of {', '.join(SERVO_FORCE_LIMITS)}")
     for key in ("double_support", "single_support"):
         if not config.gait[key] > 0:
             fail(f"gait.{key}", config.gait[key], "must be > 0 s")
