@@ -1,0 +1,43 @@
+"""A run's training metrics averaged over windows of iterations, one row a window (what the
+tables of docs/reward_audit.md give for the runs compared there):
+
+    python bench/training_windows.py runs/skate-r36 [--window 25] [--start 3288]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+KEYS = (("episode_length", "episode"), ("terminated", "ended"), ("swing_contact_end", "swing rule"),
+        ("left_clock_agreement", "clock"), ("left_air_per_swing_s", "air s"),
+        ("deck_speed", "deck m/s"), ("deck_speed_error", "deck error"),
+        ("pelvis_beside_deck", "pelvis beside"), ("reward_clipped", "clipped"),
+        ("reward/pelvis_beside_tracking", "pelvis term"))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run", type=Path)
+    parser.add_argument("--window", type=int, default=25, help="iterations a row")
+    parser.add_argument("--start", type=int, default=0, help="the first iteration")
+    args = parser.parse_args()
+    rows = [json.loads(line) for line in (args.run / "metrics.jsonl").read_text().splitlines()
+            if line]
+    rows = [r for r in rows if r["iteration"] >= args.start and "train/episode_length" in r]
+    print("| iterations | " + " | ".join(label for _, label in KEYS) + " | steps/s |")
+    print("|---" * (len(KEYS) + 2) + "|")
+    for i in range(0, len(rows), args.window):
+        chunk = rows[i:i + args.window]
+        cells = []
+        for key, _ in KEYS:
+            values = [r[f"train/{key}"] for r in chunk if r.get(f"train/{key}") is not None]
+            cells.append(f"{sum(values) / len(values):.4g}" if values else "")
+        rate = [r["steps_per_s"] for r in chunk if r.get("steps_per_s")]
+        cells.append(f"{sum(rate) / len(rate):.0f}" if rate else "")
+        print(f"| {chunk[0]['iteration']}–{chunk[-1]['iteration']} | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    main()
