@@ -319,9 +319,8 @@ def test_the_servo_force_limits_are_the_configured_sources_in_training_and_deplo
     assert env.model.actuator_forcerange[knee, 1] == pytest.approx(140.4)     # URDF v1
     config.servo_force_limits = "pal_mjlab"
     strong = tasks.make("skate", config)
-    limits = {strong.model.actuator(n.removesuffix("_joint")).name:
-              strong.model.actuator(n.removesuffix("_joint")).forcerange[1]
-              for n in reemc.LEG_JOINT_NAMES}
+    limits = {n.removesuffix("_joint"): strong.model.actuator(n.removesuffix("_joint"))
+              .forcerange[1] for n in reemc.LEG_JOINT_NAMES}
     assert limits["leg_left_4"] == limits["leg_right_4"] == pytest.approx(284.0)
     assert limits["leg_left_3"] == pytest.approx(127.0)
     assert limits["leg_right_2"] == pytest.approx(76.0)

@@ -110,10 +110,18 @@ def base_config() -> ml_collections.ConfigDict:
 SERVO_FORCE_LIMITS = {"urdf_v1": reemc.LEG_EFFORT_V1, "pal_mjlab": reemc.LEG_EFFORT_PAL_MJLAB}
 
 
+def servo_force_limits(config) -> tuple[float, ...]:
+    """The six limits `config.servo_force_limits` names; a ValueError naming it if unknown."""
+    if config.servo_force_limits not in SERVO_FORCE_LIMITS:
+        fail("servo_force_limits", config.servo_force_limits,
+             f"must be one of {', '.join(SERVO_FORCE_LIMITS)}")
+    return SERVO_FORCE_LIMITS[config.servo_force_limits]
+
+
 def set_servo_force_limits(model, config) -> None:
     """Sets the leg servos' force ranges of a compiled MjModel to `config.servo_force_limits`
     (the task's model and deploy-sim's alike)."""
-    limits = SERVO_FORCE_LIMITS[config.servo_force_limits]
+    limits = servo_force_limits(config)
     for name in reemc.LEG_JOINT_NAMES:
         effort = limits[int(name.split("_")[2]) - 1]       # leg_<side>_<1..6>_joint
         model.actuator(name.removesuffix("_joint")).forcerange[:] = (-effort, effort)
@@ -158,9 +166,7 @@ def validate(config, reward_terms: tuple[str, ...]) -> None:
             fail(f"action_scale_factor.{side}", factors,
                  "must be 6 factors > 0 (hip yaw, hip roll, hip pitch, knee, ankle pitch, "
                  "ankle roll)")
-    if config.servo_force_limits not in SERVO_FORCE_LIMITS:
-        fail("servo_force_limits", config.servo_force_limits,
-             f"must be one of {', '.join(SERVO_FORCE_LIMITS)}")
+    servo_force_limits(config)
     for key in ("double_support", "single_support"):
         if not config.gait[key] > 0:
             fail(f"gait.{key}", config.gait[key], "must be > 0 s")
