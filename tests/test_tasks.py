@@ -171,12 +171,17 @@ def test_the_pelvis_beside_the_deck_foot_is_charged_only_in_the_swing():
     assert -np.mean(np.array(paid)[swing]) / (100.0 * env.dt) > 0.05 ** 2
 
 
-def test_the_com_is_paid_for_standing_over_the_deck_centre_line_in_the_swing():
-    """`com_over_deck` pays scale · exp(−y² / σ) · dt while the clock swings the left foot, y
-    the whole-body CoM from the deck's centre line across the deck's heading (the task's
-    `com_beside_deck` metric), and nothing while both feet push."""
+@pytest.mark.parametrize("lead", [0.0, 0.25])
+def test_the_com_is_paid_for_standing_over_the_deck_centre_line_in_the_swing(lead):
+    """`com_over_deck` pays scale · exp(−y² / σ) · dt while the clock swings the left foot and
+    `reward.com_over_deck_lead` s before, y the whole-body CoM from the deck's centre line
+    across the deck's heading (the task's `com_beside_deck` metric), and nothing while both
+    feet push before that."""
     config = _quiet("skate")
     config.reward.scales.com_over_deck = 2.0
+    config.reward.com_over_deck_lead = lead
+    config.gait.push_window = "full"   # the swing the schedule's at every speed
+    period = config.gait.double_support + config.gait.single_support
     env = tasks.make("skate", config)
     sigma = config.reward.com_over_deck_sigma
     state, step = env.reset(jax.random.PRNGKey(0)), jax.jit(env.step)
@@ -191,6 +196,9 @@ def test_the_com_is_paid_for_standing_over_the_deck_centre_line_in_the_swing():
         assert float(state.metrics["com_beside_deck"]) == pytest.approx(y, abs=1e-5)
         ys.append(y)
         swinging = float(env.task.swing(state.info, jnp)[0]) > 0
+        t = float(state.info["phase"]) * period
+        assert swinging == (t > config.gait.double_support + 1e-6)
+        swinging = t >= config.gait.double_support - lead - 1e-6
         swing.append(swinging)
         paid.append(float(state.metrics["reward/com_over_deck"]))
         expected.append(2.0 * np.exp(-y ** 2 / sigma) * env.dt if swinging else 0.0)
@@ -303,6 +311,8 @@ def test_shoves_change_the_base_velocity_when_switched_on():
     ({"episode_length": 0}, "episode_length"),
     ({"reward.pelvis_beside_sigma": 0.0}, r"reward.pelvis_beside_sigma = 0.0: must be > 0 m²"),
     ({"reward.com_over_deck_sigma": -1.0}, r"reward.com_over_deck_sigma = -1.0: must be > 0 m²"),
+    ({"reward.com_over_deck_lead": 0.5},
+     r"reward.com_over_deck_lead = 0.5: must be in \[0, 0.375\] s"),
     ({"servo_force_limits": "v2"}, r"servo_force_limits = 'v2': must be one of urdf_v1, "
                                    r"pal_mjlab"),
     ({"action_scale_factor.right": (1.0,) * 5}, r"action_scale_factor.right = \(1.0, 1.0, 1.0, "
@@ -482,6 +492,57 @@ def test_a_foot_down_deep_in_its_swing_ends_a_training_episode_only_where_traini
     with pytest.raises(ValueError, match="swing_contact_ends_episode.grace"):
         config.swing_contact_ends_episode.grace = -0.1
         tasks.make("skate", config)
+
+
+def test_the_com_beyond_the_trucks_reach_ends_a_training_episode_while_the_left_foot_is_up():
+    """`com_off_deck_ends_episode`: the CoM more than `distance` from the deck's line with the
+    left foot up in a swing begun in the episode, in training, in the drawn share of its
+    episodes; never with the foot down, in the stance, or outside training."""
+    from skaterl.eval import evaluate
+
+    config = _quiet("skate", reference="none")   # a zero action holds the start pose
+    config.com_off_deck_ends_episode = {"enabled": True, "distance": 0.05, "share": 1.0}
+    config.swing_contact_ends_episode.enabled = False   # the foot down would end it too
+    period = config.gait.double_support + config.gait.single_support
+
+    def ends(env, seconds, after=2.0):
+        """One zero-action step from the start pose (the CoM 12 cm from the deck's line) that
+        ends `seconds` into the cycle, `after` s into the episode."""
+        state = env.reset(jax.random.PRNGKey(0))
+        state.info.update(phase=jnp.asarray((seconds - env.dt) / period),
+                          task_steps=jnp.asarray(int(round(after / env.dt)) - 1))
+        state = env.step(state, jnp.zeros(12))
+        return float(state.done), float(state.metrics.get("com_off_deck_end", 0.0))
+
+    def training(**changes):
+        """Training's env; the left foot reads as up (no sole bears `contact_force`) unless
+        told otherwise."""
+        c = config.copy_and_resolve_references()
+        c.contact_force = 1e9
+        c.update(changes)
+        return tasks.make("skate", c, curriculum_worlds=50)
+
+    assert ends(training(), 0.75 + 0.5) == (1.0, 1.0)
+    assert ends(training(), 0.3) == (0.0, 0.0)                       # in the stance
+    assert ends(training(), 0.75 + 0.5, after=0.4) == (0.0, 0.0)     # begun before the episode
+    assert ends(training(contact_force=config.contact_force), 0.75 + 0.5) == (0.0, 0.0)  # down
+    up = config.copy_and_resolve_references()
+    up.contact_force = 1e9
+    assert ends(tasks.make("skate", up), 0.75 + 0.5) == (0.0, 0.0)   # not training
+    reach = config.copy_and_resolve_references()
+    reach.com_off_deck_ends_episode.distance = 0.2                   # the CoM within reach
+    reach.contact_force = 1e9
+    assert ends(tasks.make("skate", reach, curriculum_worlds=50), 0.75 + 0.5) == (0.0, 0.0)
+    config.com_off_deck_ends_episode.share = 0.5
+    half = tasks.make("skate", config, curriculum_worlds=50)
+    drawn = jax.vmap(half.task.sample_episode)(jax.random.split(jax.random.PRNGKey(1), 400))
+    assert 0.4 < float(np.mean(drawn["com_rule"])) < 0.6
+    assert not evaluate.eval_config(_FakePolicy(config), 2.0, {}).com_off_deck_ends_episode.enabled
+    for key, bad in (("distance", 0.0), ("share", 1.5)):
+        bad_config = _quiet("skate")
+        bad_config.com_off_deck_ends_episode[key] = bad
+        with pytest.raises(ValueError, match=f"com_off_deck_ends_episode.{key}"):
+            tasks.make("skate", bad_config)
 
 
 class _FakePolicy:

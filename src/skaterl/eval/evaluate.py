@@ -41,6 +41,8 @@ def ride_config(config, seconds: float, conditions: dict) -> ml_collections.Conf
     config.command.resample_every = config.episode_length + 1
     config.reset.random_phase = False
     config.swing_contact_ends_episode.enabled = False   # a training rule: the ride shows
+    if "com_off_deck_ends_episode" in config:             # the skate task's training rule
+        config.com_off_deck_ends_episode.enabled = False
     if "heading" in config:
         config.heading.target_offset = (0.0, 0.0)    # hold the start heading: drift shows
     return with_conditions(config, conditions)

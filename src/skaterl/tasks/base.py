@@ -84,6 +84,7 @@ class LeggedTask(Env):
         # Training's own rule (`config.swing_contact_ends_episode`), like the curriculum.
         self._swing_contact_ends = bool(curriculum_worlds
                                         and config.swing_contact_ends_episode.enabled)
+        self._training = bool(curriculum_worlds)   # the task's training rules apply
 
     # -- Brax Env interface ---------------------------------------------------------------
     @property
@@ -211,6 +212,7 @@ class LeggedTask(Env):
                 + ("terminated", "reward_clipped", "diverged")
                 + (("curriculum", "swing_scale") if self._curriculum_worlds else ())
                 + (("swing_contact_end",) if self._swing_contact_ends else ())
+                + (self.task.training_metric_names() if self._training else ())
                 + tuple(self._step_metric_names()))
 
     def _step_metric_names(self) -> tuple[str, ...]:
@@ -279,6 +281,11 @@ class LeggedTask(Env):
         diverged = physics.diverged
         swing_contact = self._swing_contact(info, in_contact)
         terminated = fell | diverged | swing_contact
+        rule_ended, rule_metrics = (self.task.training_termination(readings, info, in_contact,
+                                                                   jnp)
+                                    if self._training else (None, {}))
+        if rule_ended is not None:
+            terminated = terminated | rule_ended
         info["task_steps"] = info["task_steps"] + 1
         truncated = (info["task_steps"] >= self.config.episode_length) & ~terminated
         done = terminated | truncated
@@ -303,6 +310,7 @@ class LeggedTask(Env):
                           if self._curriculum_worlds else {}),
                        **({"swing_contact_end": swing_contact.astype(jnp.float32)}
                           if self._swing_contact_ends else {}),
+                       **rule_metrics,
                        **self.task.step_metrics(readings, info, in_contact, swing, jnp))
         # A diverged world's readings are garbage (not only NaN): its metrics read 0, but for
         # `diverged` itself.

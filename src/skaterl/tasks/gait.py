@@ -116,6 +116,21 @@ def deep_in_swing(schedule: GaitSchedule, foot: str, phase, margin: float, xp=No
     return deep
 
 
+def within_swing(schedule: GaitSchedule, foot: str, phase, lead: float = 0.0, xp=None,
+                 scale=1.0):
+    """True where the phase lies in the foot's swing window (`scale` as in `swing_indicator`)
+    or up to `lead` s before its start; False for a foot that never swings."""
+    xp = xp or _jnp()
+    phase = xp.asarray(phase)
+    window = schedule.window(foot)
+    if window is None:
+        return xp.zeros_like(phase, dtype=bool)
+    start, length = window
+    length = length * scale
+    u = _from_swing_start(phase, start, length, xp)
+    return (u >= -lead / schedule.period) & (u < length)
+
+
 def indicators(schedule: GaitSchedule, phase, xp=None, scale=1.0):
     """Swing indicators of (left, right), shape (2,); `scale` as in `swing_indicator`."""
     xp = xp or _jnp()

@@ -177,10 +177,11 @@ def pelvis_beside_tracking(pelvis_from_sole_y, target_y, sigma):
     return jnp.exp(-jnp.square(pelvis_from_sole_y - target_y) / sigma)
 
 
-def com_over_deck(com_beside_y, swing, sigma):
+def com_over_deck(com_beside_y, window, sigma):
     """exp(−y² / σ), σ in m², of the whole-body CoM from the deck centre's line (horizontal,
-    across the deck's heading) while the clock swings the left foot; 0 in the double support."""
-    return jnp.where(swing > 0, jnp.exp(-jnp.square(com_beside_y) / sigma), 0.0)
+    across the deck's heading) in `window` (the left foot's swing and the lead before it,
+    `gait.within_swing`); 0 outside it."""
+    return jnp.where(window, jnp.exp(-jnp.square(com_beside_y) / sigma), 0.0)
 
 
 def push_foot_load(foot_force, share_max):

@@ -108,7 +108,8 @@ def _skate_terms() -> dict[str, RewardTerm]:
         # right sole, which creeps across the deck (docs/reward_audit.md, "The CoM over the
         # deck's centre line").
         "com_over_deck": RewardTerm(R.com_over_deck, 0.0, lambda s: (
-            com_beside_deck(s.readings, frames._jnp()), s.swing[0], s.reward.com_over_deck_sigma)),
+            com_beside_deck(s.readings, frames._jnp()),
+            s.task.com_over_deck_window(s.info, frames._jnp()), s.reward.com_over_deck_sigma)),
         # as the torso-rate term r4
         "right_foot_rotation_on_deck": RewardTerm(R.right_foot_rotation_on_deck, -0.1,
                                                   lambda s: (s.readings.task["deck_angvel"][:2],
@@ -253,6 +254,16 @@ class Skate(Task):
         # stands the pelvis pays e⁻¹ of `pelvis_beside_tracking`, r28's 15 cm still a tenth
         config.reward.com_over_deck_sigma = 0.0025   # m² (choice): 5 cm off the deck's centre
         # line pays e⁻¹ of `com_over_deck`, 2 cm 0.85, r36's 9 cm 0.04
+        config.reward.com_over_deck_lead = 0.0   # s before the left foot's swing in which
+        # `com_over_deck` pays too: the weight brought over the deck before the lift-off
+        # (0: in the swing only)
+        # Training only, off by default: in a drawn `share` of the training episodes, end one
+        # when the whole-body CoM stands more than `distance` m from the deck centre's line
+        # while the left foot is up in a swing that began in it. Beyond ~4.7 cm the trucks'
+        # roll spring cannot hold the rider on one foot (35 N·m, `bench/board_roll.py`), and
+        # every rider from r24 on lifted its foot 5–6 cm out and fell that way
+        # (docs/reward_audit.md, "The CoM over the deck's centre line").
+        config.com_off_deck_ends_episode = {"enabled": False, "distance": 0.05, "share": 0.5}
         config.reward.right_foot_speed_relative_to_deck = True
         # (choice) The right foot's stance clock (r11) reads its speed over the deck, the frame
         # it stands in; in the world frame r11 would fight r3 and deck tracking whenever the
@@ -344,6 +355,17 @@ class Skate(Task):
         if not c.reward.com_over_deck_sigma > 0:
             task_config.fail("reward.com_over_deck_sigma", c.reward.com_over_deck_sigma,
                              "must be > 0 m²")
+        lead_max = c.gait.double_support / 2
+        if not 0 <= c.reward.com_over_deck_lead <= lead_max:
+            task_config.fail("reward.com_over_deck_lead", c.reward.com_over_deck_lead,
+                             f"must be in [0, {lead_max:g}] s (half the double support)")
+        rule = c.com_off_deck_ends_episode
+        if not rule.distance > 0:
+            task_config.fail("com_off_deck_ends_episode.distance", rule.distance,
+                             "must be > 0 m")
+        if not 0 <= rule.share <= 1:
+            task_config.fail("com_off_deck_ends_episode.share", rule.share,
+                             "must be in [0, 1] of the training episodes")
         if not c.reward.deck_tracking_sigma > 0:
             task_config.fail("reward.deck_tracking_sigma", c.reward.deck_tracking_sigma,
                              "must be > 0")
@@ -367,8 +389,11 @@ class Skate(Task):
         import jax
         import jax.numpy as jnp
         low, high = self.config.heading.target_offset
+        rule = self.config.com_off_deck_ends_episode
         return {"off_deck_steps": jnp.zeros((), jnp.int32), "on_deck": jnp.ones((), bool),
                 "heading_target": jax.random.uniform(rng, minval=low, maxval=high),
+                **({"com_rule": jax.random.uniform(jax.random.fold_in(rng, 1)) < rule.share}
+                   if rule.enabled else {}),
                 **self.deck_history_start(jnp)}
 
     def episode_state(self, xp=np):
@@ -451,6 +476,30 @@ class Skate(Task):
         off = xp.where(on_deck, 0, info["off_deck_steps"] + 1)
         max_off = int(round(self.config.on_deck.max_off_time / self.dt))
         return off > max_off, {"off_deck_steps": off, "on_deck": on_deck}
+
+    def training_termination(self, r, info, in_contact, xp):
+        """`com_off_deck_ends_episode`: the CoM beyond `distance` of the deck's line while the
+        left foot is up in a swing that began in this episode (`info` as the swing rule's in
+        `tasks.base`: its clock at the step's end, `task_steps` the steps before it)."""
+        rule = self.config.com_off_deck_ends_episode
+        if not rule.enabled:
+            return None, {}
+        elapsed = (info["task_steps"] + 1) * self.dt
+        swinging = gait.deep_in_swing(self.schedule, "left", info["phase"], 0.0, xp,
+                                      self.swing_scale(info, xp), elapsed)
+        out = xp.abs(com_beside_deck(r, xp)) > rule.distance
+        ended = swinging & ~in_contact[0] & out & info["com_rule"]
+        return ended, {"com_off_deck_end": ended.astype(xp.float32)}
+
+    def training_metric_names(self):
+        return ("com_off_deck_end",) if self.config.com_off_deck_ends_episode.enabled else ()
+
+    def com_over_deck_window(self, info, xp):
+        """Where `com_over_deck` pays: the left foot's swing and `reward.com_over_deck_lead` s
+        before it."""
+        return gait.within_swing(self.schedule, "left", info["phase"],
+                                 self.config.reward.com_over_deck_lead, xp,
+                                 self.swing_scale(info, xp))
 
     def foot_speed(self, r, swing, xp=None):
         """The right foot over the deck (it stands there); the left foot over the ground in

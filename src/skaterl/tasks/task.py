@@ -344,6 +344,15 @@ class Task:
         """(ended, episode-state updates): the task's own reasons to end an episode."""
         return xp.asarray(False), {}
 
+    def training_termination(self, r: Readings, info: dict, in_contact, xp) -> tuple[Any, dict]:
+        """(ended, per-step metrics): the task's rules that end an episode in training only
+        (evaluation and deploy-sim run the task itself); (None, {}) where it has none."""
+        return None, {}
+
+    def training_metric_names(self) -> tuple[str, ...]:
+        """The per-step metrics `training_termination` returns."""
+        return ()
+
     def track(self, r: Readings, info: dict, xp) -> dict:
         """Episode-state updates the reward reads and nothing else does (JAX task only; the
         deploy runner has no reward)."""
