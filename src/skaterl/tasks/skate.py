@@ -262,7 +262,9 @@ class Skate(Task):
         # while the left foot is up in a swing that began in it. Beyond ~4.7 cm the trucks'
         # roll spring cannot hold the rider on one foot (35 N·m, `bench/board_roll.py`), and
         # every rider from r24 on lifted its foot 5–6 cm out and fell that way
-        # (docs/reward_audit.md, "The CoM over the deck's centre line").
+        # (docs/reward_audit.md, "The CoM over the deck's centre line"). Drawn from the same
+        # number as `swing_contact_ends_episode`'s, so with equal shares the two hold in the
+        # same episodes: there a foot kept down in the swing ends the episode too.
         config.com_off_deck_ends_episode = {"enabled": False, "distance": 0.05, "share": 0.5}
         config.reward.right_foot_speed_relative_to_deck = True
         # (choice) The right foot's stance clock (r11) reads its speed over the deck, the frame
