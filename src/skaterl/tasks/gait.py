@@ -95,6 +95,21 @@ def swing_indicator(schedule: GaitSchedule, foot: str, phase, xp=None, scale=1.0
     return 2.0 * membership - 1.0
 
 
+def _within(schedule: GaitSchedule, foot: str, phase, after_start: float, before_end: float,
+            xp, scale):
+    """(True where the phase lies from `after_start` s after the foot's swing start (negative:
+    before it) to `before_end` s before its end, the phase from the swing's start in cycles),
+    `scale` as in `swing_indicator`; (None, None) for a foot that never swings."""
+    window = schedule.window(foot)
+    if window is None:
+        return None, None
+    start, length = window
+    length = length * scale
+    u = _from_swing_start(phase, start, length, xp)
+    p = schedule.period
+    return (u >= after_start / p) & (u < length - before_end / p), u
+
+
 def deep_in_swing(schedule: GaitSchedule, foot: str, phase, margin: float, xp=None, scale=1.0,
                   started_within=None):
     """True where the phase lies in the foot's swing window (`scale` as in `swing_indicator`)
@@ -103,14 +118,9 @@ def deep_in_swing(schedule: GaitSchedule, foot: str, phase, margin: float, xp=No
     already under way when it started. False for a foot that never swings."""
     xp = xp or _jnp()
     phase = xp.asarray(phase)
-    window = schedule.window(foot)
-    if window is None:
+    deep, u = _within(schedule, foot, phase, margin, margin, xp, scale)
+    if deep is None:
         return xp.zeros_like(phase, dtype=bool)
-    start, length = window
-    length = length * scale
-    inner = margin / schedule.period
-    u = _from_swing_start(phase, start, length, xp)
-    deep = (u >= inner) & (u < length - inner)
     if started_within is not None:
         deep = deep & (u * schedule.period <= started_within + 1e-6)
     return deep
@@ -122,13 +132,8 @@ def within_swing(schedule: GaitSchedule, foot: str, phase, lead: float = 0.0, xp
     or up to `lead` s before its start; False for a foot that never swings."""
     xp = xp or _jnp()
     phase = xp.asarray(phase)
-    window = schedule.window(foot)
-    if window is None:
-        return xp.zeros_like(phase, dtype=bool)
-    start, length = window
-    length = length * scale
-    u = _from_swing_start(phase, start, length, xp)
-    return (u >= -lead / schedule.period) & (u < length)
+    inside, _ = _within(schedule, foot, phase, -lead, 0.0, xp, scale)
+    return xp.zeros_like(phase, dtype=bool) if inside is None else inside
 
 
 def indicators(schedule: GaitSchedule, phase, xp=None, scale=1.0):
