@@ -476,13 +476,13 @@ def test_a_foot_down_deep_in_its_swing_ends_a_training_episode_only_where_traini
     assert ends(training, 0.75 + 0.5, after=0.6) == (1.0, 1.0)
     assert ends(training, 0.3) == (0.0, 0.0)                   # in the stance
     assert ends(tasks.make("skate", config), 0.75 + 0.5) == (0.0, 0.0)   # not training
-    drawn = jax.vmap(training._swing_rule)(jax.random.split(jax.random.PRNGKey(1), 400))
+    drawn = jax.vmap(training._training_rules)(jax.random.split(jax.random.PRNGKey(1), 400))
     assert bool(np.all(drawn["swing_rule"]))               # share 1: in every one
     config.swing_contact_ends_episode.share = 0.0          # in no training episode
     assert ends(tasks.make("skate", config, curriculum_worlds=50), 0.75 + 0.5) == (0.0, 0.0)
     config.swing_contact_ends_episode.share = 0.5
     half = tasks.make("skate", config, curriculum_worlds=50)
-    drawn = jax.vmap(half._swing_rule)(jax.random.split(jax.random.PRNGKey(1), 400))
+    drawn = jax.vmap(half._training_rules)(jax.random.split(jax.random.PRNGKey(1), 400))
     assert 0.4 < float(np.mean(drawn["swing_rule"])) < 0.6
     with pytest.raises(ValueError, match="swing_contact_ends_episode.share"):
         config.swing_contact_ends_episode.share = 1.5
@@ -535,8 +535,9 @@ def test_the_com_beyond_the_trucks_reach_ends_a_training_episode_while_the_left_
     assert ends(tasks.make("skate", reach, curriculum_worlds=50), 0.75 + 0.5) == (0.0, 0.0)
     config.com_off_deck_ends_episode.share = 0.5
     half = tasks.make("skate", config, curriculum_worlds=50)
-    drawn = jax.vmap(half.task.sample_episode)(jax.random.split(jax.random.PRNGKey(1), 400))
-    assert 0.4 < float(np.mean(drawn["com_rule"])) < 0.6
+    drawn = jax.vmap(half._training_rules)(jax.random.split(jax.random.PRNGKey(1), 400))
+    held = drawn["rule_draw"] < config.com_off_deck_ends_episode.share
+    assert 0.4 < float(np.mean(held)) < 0.6
     assert not evaluate.eval_config(_FakePolicy(config), 2.0, {}).com_off_deck_ends_episode.enabled
     for key, bad in (("distance", 0.0), ("share", 1.5)):
         bad_config = _quiet("skate")

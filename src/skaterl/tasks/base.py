@@ -129,17 +129,22 @@ class LeggedTask(Env):
                                                   self.config.domain_randomization, k_params,
                                                   self._truck_factor(progress)),
                 "shove_countdown": self._shove_interval(k_shove),
-                **self._swing_rule(k_task),
+                **self._training_rules(k_task),
                 **self.task.sample_episode(k_task)}
 
-    def _swing_rule(self, rng) -> dict:
-        """Whether training's `swing_contact_ends_episode` holds in this episode (drawn with
-        probability `share`; unobserved, so a touchdown costs the policy `share` of what
-        follows it, a fall all of it); nothing without the rule."""
-        if not self._swing_contact_ends:
+    def _training_rules(self, rng) -> dict:
+        """Training's per-episode draw for its rules (nothing outside training): one U(0, 1),
+        `rule_draw`, that each rule compares with its own `share`, so rules of equal shares
+        hold in the same episodes; and whether `swing_contact_ends_episode` holds (unobserved,
+        so a touchdown costs the policy `share` of what follows it, a fall all of it). The
+        task's own rules (`Task.training_termination`) read `rule_draw` too."""
+        if not self._training:
             return {}
-        share = self.config.swing_contact_ends_episode.share
-        return {"swing_rule": jax.random.uniform(jax.random.fold_in(rng, 1)) < share}
+        draw = jax.random.uniform(jax.random.fold_in(rng, 1))
+        if not self._swing_contact_ends:
+            return {"rule_draw": draw}
+        return {"rule_draw": draw,
+                "swing_rule": draw < self.config.swing_contact_ends_episode.share}
 
     def _shove_interval(self, rng):
         low, high = self.config.shoves.interval

@@ -262,9 +262,10 @@ class Skate(Task):
         # while the left foot is up in a swing that began in it. Beyond ~4.7 cm the trucks'
         # roll spring cannot hold the rider on one foot (35 N·m, `bench/board_roll.py`), and
         # every rider from r24 on lifted its foot 5–6 cm out and fell that way
-        # (docs/reward_audit.md, "The CoM over the deck's centre line"). Drawn from the same
-        # number as `swing_contact_ends_episode`'s, so with equal shares the two hold in the
-        # same episodes: there a foot kept down in the swing ends the episode too.
+        # (docs/reward_audit.md, "The CoM over the deck's centre line"). Its share is taken of
+        # training's one draw an episode (`rule_draw`), as `swing_contact_ends_episode`'s is,
+        # so with equal shares the two hold in the same episodes: there a foot kept down in the
+        # swing ends the episode too.
         config.com_off_deck_ends_episode = {"enabled": False, "distance": 0.05, "share": 0.5}
         config.reward.right_foot_speed_relative_to_deck = True
         # (choice) The right foot's stance clock (r11) reads its speed over the deck, the frame
@@ -391,11 +392,8 @@ class Skate(Task):
         import jax
         import jax.numpy as jnp
         low, high = self.config.heading.target_offset
-        rule = self.config.com_off_deck_ends_episode
         return {"off_deck_steps": jnp.zeros((), jnp.int32), "on_deck": jnp.ones((), bool),
                 "heading_target": jax.random.uniform(rng, minval=low, maxval=high),
-                **({"com_rule": jax.random.uniform(jax.random.fold_in(rng, 1)) < rule.share}
-                   if rule.enabled else {}),
                 **self.deck_history_start(jnp)}
 
     def episode_state(self, xp=np):
@@ -490,7 +488,7 @@ class Skate(Task):
         swinging = gait.deep_in_swing(self.schedule, "left", info["phase"], 0.0, xp,
                                       self.swing_scale(info, xp), elapsed)
         out = xp.abs(com_beside_deck(r, xp)) > rule.distance
-        ended = swinging & ~in_contact[0] & out & info["com_rule"]
+        ended = swinging & ~in_contact[0] & out & (info["rule_draw"] < rule.share)
         return ended, {"com_off_deck_end": ended.astype(xp.float32)}
 
     def training_metric_names(self):
