@@ -52,7 +52,9 @@ def test_robot_stands_5_s_under_the_default_pose_servos(scene_name):
 def test_exploring_policy_runs_30_s_at_the_control_step_without_instability():
     """±0.3 rad of noise on every servo target each 20 ms control step (fixed seed), restarting
     from `home` when the base drops below 0.7 m, as the tasks end an episode: no NaN, no MuJoCo
-    warning, and no velocity past what the scene before the 5 ms step reached (135 rad/s)."""
+    warning, no robot or deck velocity past what the scene before the 5 ms step reached
+    (135 rad/s; today 18), and no wheel spinning past 250 rad/s (6.8 m/s at the rim: on
+    100 N·m/rad trucks a lifted wheel, 0.12 kg, is spun up to ~215 rad/s as it lands)."""
     model = scene.load("skate", visuals=False).model
     data = mujoco.MjData(model)
     home = model.key("home").id
@@ -61,19 +63,21 @@ def test_exploring_policy_runs_30_s_at_the_control_step_without_instability():
     assert n_substeps == 4
     base = model.body("base_link").id
     rng = np.random.default_rng(0)
-    peak, falls = 0.0, 0
+    wheels = np.isin(model.dof_jntid, [model.joint(f"{w}_wheel_spin").id for w in board.WHEELS])
+    peak, wheel_peak, falls = 0.0, 0.0, 0
     for _ in range(1500):
         data.ctrl[:] = model.key_ctrl[home] + rng.uniform(-0.3, 0.3, model.nu)
         for _ in range(n_substeps):
             mujoco.mj_step(model, data)
         assert np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))
-        peak = max(peak, np.abs(data.qvel).max())
+        peak = max(peak, np.abs(data.qvel[~wheels]).max())
+        wheel_peak = max(wheel_peak, np.abs(data.qvel[wheels]).max())
         if data.xpos[base][2] < 0.7:
             falls += 1
             mujoco.mj_resetDataKeyframe(model, data, home)
     assert falls > 10                              # it explored: many episodes, many falls
     assert all(w.number == 0 for w in data.warning)
-    assert peak < 200.0
+    assert peak < 200.0 and wheel_peak < 250.0
 
 
 def test_only_the_soles_wheels_and_deck_collide(skate_scene):

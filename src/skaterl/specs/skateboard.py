@@ -26,8 +26,12 @@ class SkateboardSpec:
     wheelbase: float = 0.36              # m, between the axles
     truck_height: float = 0.053          # m, deck underside to axle ("mid" trucks)
     pivot_angle_deg: float = 45.0        # λ above the deck plane; real baseplates are 40–50°
-    pivot_stiffness: float = 40.0        # N·m/rad per truck (centring bushings)
-    pivot_damping: float = 1.0           # N·m·s/rad per truck
+    # Centring bushings, per truck: DHAL's pure-roll trucks' 100 N·m/rad (skateboard.md). At
+    # 40 the deck rolled 25° under 30 N·m (a CoM 4 cm beside its line) and no full-state
+    # controller held the rider on the deck foot for more than 2.2 s; at 100 it rolls 8° and
+    # the same controller holds 10 s (`bench/board_roll.py`, `bench/one_foot_lqr.py`).
+    pivot_stiffness: float = 100.0       # N·m/rad per truck
+    pivot_damping: float = 2.5           # N·m·s/rad per truck (scaled with the stiffness)
     pivot_range: float = 0.35            # rad, hanger travel either way
     baseplate_mass: float = 0.15         # kg each, fixed to the deck
     hanger_mass: float = 0.22            # kg each

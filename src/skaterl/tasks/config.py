@@ -96,7 +96,7 @@ def base_config() -> ml_collections.ConfigDict:
             "robot_masses": {"enabled": True, "scale": (0.9, 1.1)},      # per link (Playground)
             "board_mass": {"enabled": True, "scale": (0.8, 1.2)},        # (choice: deck/wheel sets)
             "truck_stiffness": {"enabled": True,
-                                "scale": (0.5, 1.5)},   # (choice: bushing hardness)
+                                "scale": (0.8, 1.5)},   # (choice: bushing hardness)
             "actuator_gains": {"enabled": True, "kp_scale": (0.9, 1.1)},   # per joint (choice)
         },
     })
