@@ -139,6 +139,38 @@ def test_the_shipped_skater_stays_up_pushes_on_the_clock_and_rolls_the_board():
     assert rows["0.60"]["mean_deck_speed_mps"] >= 0.2
 
 
+def test_the_deck_starts_where_deck_foot_ahead_puts_the_right_foot_in_the_task_and_deploy_sim():
+    """Today's default stands the right foot's centre over the deck's centre; the shipped
+    policy's config predates the key and keeps the front bolts' 0.08 m, in the JAX task (as
+    eval builds it) and in deploy-sim's plain MuJoCo alike. The right-foot placement term
+    measures from where the ride starts the foot."""
+    import mujoco
+
+    from skaterl.specs import reemc
+    from skaterl.specs import skateboard as board
+
+    def foot_ahead_of_deck(model, qpos):
+        """m the right foot box's centre stands ahead of the deck's centre."""
+        data = mujoco.MjData(model)
+        data.qpos[:] = qpos
+        mujoco.mj_kinematics(model, data)
+        sole = data.site_xpos[model.site("right_sole").id]
+        return float(sole[0] + reemc.FOOT_BOX_POS[2] - data.xpos[model.body(board.DECK_BODY).id][0])
+
+    shipped = policy.load(None)
+    saved = task_config.with_defaults(shipped.meta["env_config"], tasks.default_config("skate"))
+    for config, want in ((tasks.default_config("skate"), 0.0), (saved, 0.08)):
+        config.reset.joint_noise = 0.0
+        env = tasks.make("skate", config)
+        qpos = np.asarray(env.reset(jax.random.PRNGKey(0), jnp.asarray([0.5, 0.0, 0.0]))
+                          .pipeline_state.measurements.qpos)
+        assert foot_ahead_of_deck(env.model, qpos) == pytest.approx(want, abs=1e-5)
+        assert env.task.right_foot_placement[0] == pytest.approx(want - reemc.FOOT_BOX_POS[2],
+                                                                 abs=1e-5)
+    runner = sim2sim.Runner(shipped, sim_dt=0.005)
+    assert foot_ahead_of_deck(runner.model, runner.data.qpos) == pytest.approx(0.08, abs=1e-6)
+
+
 def test_deploy_runner_builds_the_tasks_observation_clock_and_metrics_over_5s():
     """5 s of the JAX skate task, 2.5 s under the shipped policy, then toppled by a fixed action;
     after every control step the deploy runner is given the same physics state and builds its

@@ -313,6 +313,7 @@ def test_shoves_change_the_base_velocity_when_switched_on():
     ({"reward.com_over_deck_sigma": -1.0}, r"reward.com_over_deck_sigma = -1.0: must be > 0 m²"),
     ({"reward.com_over_deck_lead": 0.5},
      r"reward.com_over_deck_lead = 0.5: must be in \[0, 0.375\] s"),
+    ({"deck_foot_ahead": -0.3}, r"deck_foot_ahead = -0.3: must be in \[-0.295, 0.295\] m"),
     ({"servo_force_limits": "v2"}, r"servo_force_limits = 'v2': must be one of urdf_v1, "
                                    r"pal_mjlab"),
     ({"action_scale_factor.right": (1.0,) * 5}, r"action_scale_factor.right = \(1.0, 1.0, 1.0, "

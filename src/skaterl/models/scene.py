@@ -40,7 +40,12 @@ STAND = kinematics.Stance(pelvis_height=0.80, left_sole_xy=(0.0, 0.085),
 SKATE = kinematics.Stance(pelvis_height=0.80, left_sole_xy=(0.0, 0.11),
                           right_sole_xy=(0.0, -0.11),
                           right_sole_height=board.DEFAULT.deck_top_height)
-RIGHT_FOOT_ON_DECK_X = 0.08         # m, right-foot centre ahead of the deck centre (front bolts)
+# m, the right foot's centre ahead of the deck's centre in the `home` keyframe. Between the
+# trucks both axles carry the rider alike; 8 cm ahead (the front bolts, skaterl's placement
+# before r52) the rear truck carries a third, and its inside wheel lifts from ~30 N·m of roll
+# where centred the board holds 50 (`bench/board_roll.py`). The skate task moves the deck to
+# its `deck_foot_ahead` (`tasks.skate.Skate.configure_model`).
+RIGHT_FOOT_ON_DECK_X = 0.0
 
 
 class UnknownVariantError(ValueError):

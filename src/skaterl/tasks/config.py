@@ -233,6 +233,7 @@ PREDATED = {
     "reward.deck_tracking_average_s": 0.0,   # before the average: the instantaneous deck speed
     "reward.scales.deck_roll": 0.0,  # before the term: not scored
     "reward.left_swing_speed_touching": "over_deck",   # before: as while the foot is up
+    "deck_foot_ahead": 0.08,         # before: the right foot over the front bolts
 }
 
 

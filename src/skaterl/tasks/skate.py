@@ -16,6 +16,7 @@ from __future__ import annotations
 import ml_collections
 import numpy as np
 
+from skaterl.specs import reemc
 from skaterl.specs import skateboard as board
 from skaterl.tasks import config as task_config
 from skaterl.tasks import frames, gait, reference
@@ -286,6 +287,11 @@ class Skate(Task):
             "gain": 1.0,                    # (rad/s) per rad
             "max_yaw_rate": 0.3,            # rad/s
         }
+        # m the right foot's centre stands ahead of the deck's centre at the start (choice):
+        # between the trucks, where both axles carry the rider alike and the board holds a
+        # CoM ~7 cm beside its line before a wheel lifts, not ~4 cm as from the front bolts
+        # (0.08, runs before r52; `models.scene.RIGHT_FOOT_ON_DECK_X`).
+        config.deck_foot_ahead = 0.0
         config.on_deck = {
             "margin_xy": 0.03,       # m the sole centre may overhang the deck outline
             "max_height": 0.03,      # m of sole above the grip tape still counted as on deck
@@ -295,11 +301,21 @@ class Skate(Task):
         }
         return config
 
+    @classmethod
+    def configure_model(cls, model, config) -> None:
+        """Moves the deck of the `home` keyframe along its length so that the right foot's
+        centre stands `config.deck_foot_ahead` m ahead of the deck's centre."""
+        from skaterl.models import scene as scenes
+        x = model.jnt_qposadr[model.joint("deck_free").id]
+        model.key_qpos[model.key("home").id, x] += (scenes.RIGHT_FOOT_ON_DECK_X
+                                                    - config.deck_foot_ahead)
+
     def __init__(self, config, default_pose, joint_low, joint_high, robot_weight: float):
         super().__init__(config, default_pose, joint_low, joint_high, robot_weight)
         self.push_window = config.gait.push_window   # saved configs: tasks.config.PREDATED
         from skaterl.models import scene as scenes
-        self.right_foot_placement = scenes.right_sole_on_deck_at_home()
+        x, y = scenes.right_sole_on_deck_at_home()
+        self.right_foot_placement = (x + config.deck_foot_ahead - scenes.RIGHT_FOOT_ON_DECK_X, y)
         if self.push_window not in reference.WINDOWS:
             task_config.fail("gait.push_window", self.push_window,
                              f"choose one of {', '.join(reference.WINDOWS)}")
@@ -362,6 +378,10 @@ class Skate(Task):
         if not 0 <= c.reward.com_over_deck_lead <= lead_max:
             task_config.fail("reward.com_over_deck_lead", c.reward.com_over_deck_lead,
                              f"must be in [0, {lead_max:g}] s (half the double support)")
+        reach = board.DEFAULT.deck_length / 2 - reemc.FOOT_BOX_HALF[2]
+        if not abs(c.deck_foot_ahead) <= reach:
+            task_config.fail("deck_foot_ahead", c.deck_foot_ahead,
+                             f"must be in [{-reach:g}, {reach:g}] m: the right foot on the deck")
         rule = c.com_off_deck_ends_episode
         if not rule.distance > 0:
             task_config.fail("com_off_deck_ends_episode.distance", rule.distance,

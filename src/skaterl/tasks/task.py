@@ -214,6 +214,11 @@ class Task:
         raise NotImplementedError
 
     @classmethod
+    def configure_model(cls, model, config) -> None:
+        """Fits a compiled scene to `config` where the config changes the model itself (the
+        task's model and deploy-sim's alike); nothing by default."""
+
+    @classmethod
     def gait_schedule(cls, config) -> gait.GaitSchedule:
         raise NotImplementedError
 
