@@ -124,7 +124,7 @@ def _parity_setup():
 def test_the_shipped_skater_stays_up_pushes_on_the_clock_and_rolls_the_board():
     """Four fixed-seed 8 s episodes a speed (the README's table has 64 of 20 s): the rider
     stays up, its left foot follows the clock with about half of each swing in the air, and the
-    board rolls: at the command at 0.2 m/s; at 0.6 m/s still well short of it (0.31 m/s over 64
+    board rolls: at the command at 0.2 m/s; at 0.6 m/s still well short of it (0.32 m/s over 64
     episodes, docs/skate-cpu/metrics.json)."""
     shipped = policy.load(None)
     assert shipped.meta["provenance"]["run"] == "skate-r10"
