@@ -5,7 +5,7 @@ from the deck's line, the least over a grid of poses of the largest servo's shar
 limit, for PAL's URDF v1 limits and pal_mjlab's.
 
     python bench/lift_off_torques.py [--com 0 0.02 0.04 0.06 0.08 0.10 0.12] [--clearance 0.01]
-                                     [--left-height 0]
+                                     [--left-height 0] [--deck-top 0.092]
 
 A pose is the pelvis's height, place across the deck and roll (either way), the left
 sole's place (beside the deck's edge plus `--clearance`, ahead of or behind the right sole), and
@@ -38,12 +38,12 @@ SOLE_HALF_WIDTH = 0.07      # m, the sole box's half-width (reemc.md §7)
 class Rider:
     """The legs-only robot, posed by the stance IK with its right sole at the origin."""
 
-    def __init__(self) -> None:
+    def __init__(self, deck_top: float = board.DEFAULT.deck_top_height) -> None:
         self.model = scene.load("stand", visuals=False).model
         self.data = mujoco.MjData(self.model)
         self.sole = self.model.site("right_sole").id
         self.base = self.model.body("base_link").id
-        self.deck_top = board.DEFAULT.deck_top_height
+        self.deck_top = deck_top
 
     def pose(self, height, pelvis_y, roll, left_xy, left_height=0.0) -> bool:
         """Pose it; False where a leg cannot reach or a joint is past its range."""
@@ -93,8 +93,10 @@ def main() -> None:
                              "more for a pose in the swing")
     parser.add_argument("--clearance", type=float, default=0.01,
                         help="m between the left sole's edge and the deck's")
+    parser.add_argument("--deck-top", type=float, default=board.DEFAULT.deck_top_height,
+                        help="m of the right sole above the ground (default: the deck's top)")
     args = parser.parse_args()
-    rider = Rider()
+    rider = Rider(args.deck_top)
     left_y0 = board.DEFAULT.deck_width / 2 + args.clearance + SOLE_HALF_WIDTH
     grid = itertools.product(np.arange(0.60, 0.96, 0.01),           # pelvis height
                              np.arange(-0.04, 0.20, 0.005),          # pelvis across the line
