@@ -1,8 +1,8 @@
-"""What the leg servos must give to hold the rider still at the instant the left foot lifts off:
-the whole weight on the right sole, which stands flat on the deck's centre line, and the left
-sole flat on the ground beside the deck, carrying nothing. Per distance of the whole-body CoM
-from the deck's line, the least over a grid of poses of the largest servo's share of its force
-limit, for PAL's URDF v1 limits and pal_mjlab's.
+"""What the leg servos must give to hold the rider still at the instant the left foot lifts
+off: the whole weight on the right foot, whose box stands flat and centred on the deck's line,
+and the left sole flat on the ground beside the deck, carrying nothing. Per distance of the
+whole-body CoM from the deck's line, the least over a grid of poses of the largest servo's share
+of its force limit, for PAL's URDF v1 limits and pal_mjlab's.
 
     python bench/lift_off_torques.py [--com 0 0.02 0.04 0.06 0.08 0.10 0.12] [--clearance 0.01]
                                      [--left-height 0] [--deck-top 0.092]
@@ -12,7 +12,8 @@ sole's place (beside the deck's edge plus `--clearance`, ahead of or behind the 
 the legs from the stance IK (`specs.kinematics.leg_ik_flat_foot`, both soles flat on their
 supports, the pelvis's pitch and yaw zero). Static and on the robot alone, with plain MuJoCo:
 the sole's wrench is what holds the floating base still under gravity (six equations, six
-unknowns), and the servo torques are gravity's less that wrench through the legs. The deck is
+unknowns), and the servo torques are gravity's less that wrench through the legs; a pose whose
+centre of pressure falls outside the foot box is dropped (no ankle holds it). The deck is
 taken as rigid and level here; its trucks carry the CoM's moment about the line
 (`bench/board_roll.py`).
 """
@@ -32,11 +33,15 @@ from skaterl.specs import skateboard as board
 
 LIMITS = {"urdf_v1": np.array(reemc.LEG_EFFORT_V1 * 2),
           "pal_mjlab": np.array(reemc.LEG_EFFORT_PAL_MJLAB * 2)}
-SOLE_HALF_WIDTH = 0.07      # m, the sole box's half-width (reemc.md §7)
+# The foot box about the sole site (flat foot, world frame): its centre 1.95 cm ahead and 1 cm
+# outboard, 0.21 × 0.14 m (`specs.reemc.FOOT_BOX_*`).
+BOX_AHEAD, BOX_OUT = reemc.FOOT_BOX_POS[2], reemc.FOOT_BOX_POS[1]
+BOX_HALF_LENGTH, BOX_HALF_WIDTH = reemc.FOOT_BOX_HALF[2], reemc.FOOT_BOX_HALF[1]
 
 
 class Rider:
-    """The legs-only robot, posed by the stance IK with its right sole at the origin."""
+    """The legs-only robot, posed by the stance IK with its right foot box centred on the
+    deck's line (y = 0)."""
 
     def __init__(self, deck_top: float = board.DEFAULT.deck_top_height) -> None:
         self.model = scene.load("stand", visuals=False).model
@@ -49,7 +54,7 @@ class Rider:
         """Pose it; False where a leg cannot reach or a joint is past its range."""
         rotation = kinematics.rpy_matrix(roll, 0.0, 0.0)
         pelvis = np.array([0.0, pelvis_y, height])
-        soles = {"right": np.array([0.0, 0.0, self.deck_top]),
+        soles = {"right": np.array([0.0, BOX_OUT, self.deck_top]),
                  "left": np.array([left_xy[0], left_xy[1], left_height])}
         q = self.data.qpos
         q[:3], q[3:7] = pelvis, (math.cos(roll / 2), math.sin(roll / 2), 0.0, 0.0)
@@ -82,6 +87,13 @@ class Rider:
         assert np.allclose(wrench[3:5], [lever[1] * weight, -lever[0] * weight], atol=1e-6 * weight)
         return (bias - jac.T @ wrench)[6:], wrench
 
+    def centre_of_pressure_on_sole(self, wrench) -> bool:
+        """Whether the wrench's centre of pressure lies under the right foot box: a flat sole
+        cannot carry a moment beyond its edge, whatever the ankle gives."""
+        x, y = -wrench[4] / wrench[2], wrench[3] / wrench[2]     # from the site
+        return (abs(x - BOX_AHEAD) <= BOX_HALF_LENGTH
+                and abs(y + BOX_OUT) <= BOX_HALF_WIDTH)
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -97,7 +109,8 @@ def main() -> None:
                         help="m of the right sole above the ground (default: the deck's top)")
     args = parser.parse_args()
     rider = Rider(args.deck_top)
-    left_y0 = board.DEFAULT.deck_width / 2 + args.clearance + SOLE_HALF_WIDTH
+    # the left sole site, 1 cm inboard of its box's centre, with the box's edge at the gap
+    left_y0 = board.DEFAULT.deck_width / 2 + args.clearance + BOX_HALF_WIDTH - BOX_OUT
     grid = itertools.product(np.arange(0.60, 0.96, 0.01),           # pelvis height
                              np.arange(-0.04, 0.20, 0.005),          # pelvis across the line
                              np.arange(-0.30, 0.31, 0.05),            # pelvis roll
@@ -112,13 +125,15 @@ def main() -> None:
             if abs(com_y - c) > 0.0025:
                 continue
             tau, wrench = rider.torques()
+            if not rider.centre_of_pressure_on_sole(wrench):
+                continue
             for name, limit in LIMITS.items():
                 share = np.abs(tau) / limit
                 if share.max() < best[c][name][0]:
                     best[c][name] = (share.max(), (height, pelvis_y, roll, left_x, left_y,
-                                                   tau, wrench))
+                                                   tau, wrench[2] * com_y))
     names = [f"leg_{s}_{i}" for s in ("left", "right") for i in range(1, 7)]
-    print(f"left sole ≥ {left_y0:.3f} m from the deck's line, {args.left_height:.2f} m up; "
+    print(f"left sole site ≥ {left_y0:.3f} m from the deck's line, {args.left_height:.2f} m up; "
           f"deck top {rider.deck_top:.3f} m; "
           f"the CoM's moment about the line is the deck's roll load")
     print("| CoM from the line, m | limits | least largest share | servo | right knee N·m | "
@@ -128,12 +143,12 @@ def main() -> None:
         for name in LIMITS:
             share, found = best[c][name]
             if found is None:
-                print(f"| {c:.2f} | {name} | no pose reaches | | | | | | |")
+                print(f"| {c:.2f} | {name} | no pose holds it on the sole | | | | | | |")
                 continue
-            height, pelvis_y, roll, left_x, left_y, tau, wrench = found
+            height, pelvis_y, roll, left_x, left_y, tau, roll_load = found
             worst = names[int(np.argmax(np.abs(tau) / LIMITS[name]))]
             print(f"| {c:.2f} | {name} | {share:.2f} | {worst} | {tau[9]:+.0f} | {height:.2f} | "
-                  f"{roll:+.2f} | {left_x:+.2f}, {left_y:.2f} | {wrench[3]:+.0f} |")
+                  f"{roll:+.2f} | {left_x:+.2f}, {left_y:.2f} | {roll_load:+.0f} |")
 
 
 if __name__ == "__main__":

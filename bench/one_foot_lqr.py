@@ -17,8 +17,8 @@ The cost weighs the whole-body CoM from the right sole across the world y axis b
 `--swing-leg-weight` (rad²), velocities by `--velocity-weight` and the targets by `--r-weight`.
 `--wheel-damping` holds the board from rolling away under the rider.
 
-    python bench/one_foot_lqr.py [--trucks 1] [--wheel-damping 5] [--r-weight 100]
-        [--seconds 10] [--shove 0.1] [--hold 1] [--trace]
+    python bench/one_foot_lqr.py [--trucks 1] [--deck-foot-ahead 0.08] [--wheel-damping 5]
+        [--r-weight 100] [--seconds 10] [--shove 0.1] [--hold 1] [--trace]
 
 It prints every 0.5 s the CoM from the deck's centre line (m, + left), the deck's roll (rad) and
 the servos' largest |torque| / limit, then how long the rider stays on its deck foot and the
@@ -40,6 +40,7 @@ from skaterl.specs import reemc
 from skaterl.specs import skateboard as board
 from skaterl.tasks import config as task_config
 from skaterl.tasks import reference
+from skaterl.tasks.skate import Skate
 from skaterl.train import config as train_config
 
 TRUCKS = ("front_truck_pivot", "rear_truck_pivot")
@@ -199,6 +200,9 @@ def main() -> None:
     parser.add_argument("--swing-leg-weight", type=float, default=1.0,
                         help="the left (lifted) leg's joints' weight, the right's 1")
     parser.add_argument("--discount", type=float, default=0.999)
+    parser.add_argument("--deck-foot-ahead", type=float, default=0.0,
+                        help="m the right foot stands ahead of the deck's centre (the skate "
+                             "task's deck_foot_ahead; 0.08 before r52)")
     parser.add_argument("--servo-force-limits", default="urdf_v1",
                         choices=sorted(task_config.SERVO_FORCE_LIMITS))
     parser.add_argument("--trace", action="store_true", help="print the linearisation's figures")
@@ -220,6 +224,8 @@ def main() -> None:
     run = train_config.make_config("skate")
     run.env.servo_force_limits = args.servo_force_limits
     task_config.set_servo_force_limits(model, run.env)
+    run.env.deck_foot_ahead = args.deck_foot_ahead
+    Skate.configure_model(model, run.env)
     if args.converged:
         model = linearisation_model(model)
     for name in WHEELS:

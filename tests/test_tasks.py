@@ -114,11 +114,13 @@ def test_zero_action_skater_starts_balanced_with_finite_reward_and_metrics(skate
 
 
 def test_the_placement_is_where_home_puts_the_right_sole_and_its_cost_is_squared(skate):
-    """The placement is the home keyframe's right sole in the deck frame (~6 cm ahead of the
-    deck centre, on the centre line); 5 cm across the deck from it is 0.0025 m²."""
+    """The placement is the home keyframe's right sole in the deck frame (the foot box centred
+    on the deck, `deck_foot_ahead` 0: the sole site, at the ankle, 2 cm behind the box's
+    centre; on the centre line); 5 cm across the deck from it is 0.0025 m²."""
+    from skaterl.specs import reemc
     env, _, _ = skate
     placed = np.asarray(env.task.right_foot_placement)
-    assert placed[0] == pytest.approx(0.06, abs=0.02) and abs(placed[1]) < 0.02
+    assert placed[0] == pytest.approx(-reemc.FOOT_BOX_POS[2], abs=1e-4) and abs(placed[1]) < 0.02
     moved = jnp.asarray(placed) + jnp.array([0.0, 0.05])
     assert float(R.right_foot_off_placement(moved, jnp.asarray(placed))) == pytest.approx(
         0.0025, rel=1e-5)

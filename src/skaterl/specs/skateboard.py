@@ -27,9 +27,10 @@ class SkateboardSpec:
     truck_height: float = 0.053          # m, deck underside to axle ("mid" trucks)
     pivot_angle_deg: float = 45.0        # λ above the deck plane; real baseplates are 40–50°
     # Centring bushings, per truck: DHAL's pure-roll trucks' 100 N·m/rad (skateboard.md). At
-    # 40 the deck rolled 25° under 30 N·m (a CoM 4 cm beside its line) and no full-state
-    # controller held the rider on the deck foot for more than 2.2 s; at 100 it rolls 8° and
-    # the same controller holds 10 s (`bench/board_roll.py`, `bench/one_foot_lqr.py`).
+    # 40 the deck rolled 25° under 30 N·m (a CoM 4 cm beside its line, the foot over the front
+    # bolts) and no full-state controller held the rider on the deck foot for more than 2.2 s;
+    # at 100 it rolls 8° and the same controller holds 10 s (`bench/board_roll.py`,
+    # `bench/one_foot_lqr.py`).
     pivot_stiffness: float = 100.0       # N·m/rad per truck
     pivot_damping: float = 2.5           # N·m·s/rad per truck (scaled with the stiffness)
     pivot_range: float = 0.35            # rad, hanger travel either way
@@ -43,9 +44,10 @@ class SkateboardSpec:
     wheel_friction: float = 0.9          # sliding μ, urethane on concrete
     # Wheel–floor contact, MuJoCo's default: the wheels sink ~1 cm under the rider (a urethane
     # wheel gives ~1 mm). solref 0.01 s (twice the 5 ms step) with solimp 0.95–0.99 sinks
-    # 3–4 mm and stiffens the deck's roll from ~86 to ~102 N·m/rad (`bench/board_roll.py`), but
-    # the shipped policy, trained on the default, then survives 0–56 % of 20 s episodes instead
-    # of 75–92 %: the change waits for the next shipped policy (docs/reward_audit.md).
+    # 3–4 mm and stiffened the deck's roll from ~86 to ~102 N·m/rad on the 40 N·m/rad trucks
+    # (`bench/board_roll.py`), but the policy shipped then, trained on the default, survived
+    # 0–56 % of 20 s episodes instead of 75–92 %: the change waits for a policy trained on it
+    # (docs/reward_audit.md).
     wheel_contact_solref: tuple[float, float] = (0.02, 1.0)
     wheel_contact_solimp: tuple[float, float, float] = (0.9, 0.95, 0.001)
     # Rolling resistance c_rr (force / normal load). 0.008: urethane on smooth concrete, inside

@@ -301,21 +301,25 @@ class Skate(Task):
         }
         return config
 
+    @staticmethod
+    def foot_moved_on_deck(config) -> float:
+        """m the right foot stands further ahead on the deck than the scene's keyframe has it."""
+        from skaterl.models import scene as scenes
+        return config.deck_foot_ahead - scenes.RIGHT_FOOT_ON_DECK_X
+
     @classmethod
     def configure_model(cls, model, config) -> None:
         """Moves the deck of the `home` keyframe along its length so that the right foot's
         centre stands `config.deck_foot_ahead` m ahead of the deck's centre."""
-        from skaterl.models import scene as scenes
         x = model.jnt_qposadr[model.joint("deck_free").id]
-        model.key_qpos[model.key("home").id, x] += (scenes.RIGHT_FOOT_ON_DECK_X
-                                                    - config.deck_foot_ahead)
+        model.key_qpos[model.key("home").id, x] -= cls.foot_moved_on_deck(config)
 
     def __init__(self, config, default_pose, joint_low, joint_high, robot_weight: float):
         super().__init__(config, default_pose, joint_low, joint_high, robot_weight)
         self.push_window = config.gait.push_window   # saved configs: tasks.config.PREDATED
         from skaterl.models import scene as scenes
         x, y = scenes.right_sole_on_deck_at_home()
-        self.right_foot_placement = (x + config.deck_foot_ahead - scenes.RIGHT_FOOT_ON_DECK_X, y)
+        self.right_foot_placement = (x + self.foot_moved_on_deck(config), y)
         if self.push_window not in reference.WINDOWS:
             task_config.fail("gait.push_window", self.push_window,
                              f"choose one of {', '.join(reference.WINDOWS)}")
