@@ -11,10 +11,13 @@ import json
 from pathlib import Path
 
 # "ended" counts every termination, the training rules' endings with the falls; "falls" is it
-# less `swing_contact_end` and `com_off_deck_end` (the rules' own columns).
+# less `swing_contact_end` and `com_off_deck_end` (the rules' own columns). "unaided episode" is
+# the steps of an episode without the assist (`assist.unaided`): their steps over their endings.
 RULES = ("swing_contact_end", "com_off_deck_end")
 KEYS = (("episode_length", "episode"), ("terminated", "ended"), ("falls", "falls"),
         ("swing_contact_end", "swing rule"), ("assist_force", "assist N"),
+        ("assist_share", "share"), ("unaided_episode", "unaided episode"),
+        ("command_max", "top m/s"),
         ("left_clock_agreement", "clock"), ("left_air_per_swing_s", "air s"),
         ("deck_speed", "deck m/s"), ("deck_speed_error", "deck error"),
         ("pelvis_beside_deck", "pelvis beside"), ("com_beside_deck", "CoM beside"),
@@ -33,6 +36,8 @@ def main() -> None:
     rows = [r for r in rows if r["iteration"] >= args.start and "train/episode_length" in r]
     for r in rows:
         r["train/falls"] = r["train/terminated"] - sum(r.get(f"train/{k}", 0.0) for k in RULES)
+        if r.get("train/unaided_end"):
+            r["train/unaided_episode"] = r["train/unaided"] / r["train/unaided_end"]
     print("| iterations | " + " | ".join(label for _, label in KEYS) + " | steps/s |")
     print("|---" * (len(KEYS) + 2) + "|")
     for i in range(0, len(rows), args.window):

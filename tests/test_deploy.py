@@ -257,7 +257,8 @@ def test_eval_on_stiff_trucks_scales_their_stiffness_and_damping_and_keeps_the_w
 
 def test_eval_holds_a_share_of_the_policys_own_training_assist_on_the_real_trucks():
     """`--assist 0.5`: half the stiffness and damping the policy trained with, all episode
-    long, the trucks and the swing real; a policy trained without one has nothing to hold."""
+    long and in every episode (none of training's unaided ones), the trucks and the swing real,
+    no command curriculum; a policy trained without one has nothing to hold."""
     import copy
     import dataclasses
 
@@ -266,10 +267,12 @@ def test_eval_holds_a_share_of_the_policys_own_training_assist_on_the_real_truck
         evaluate.run_batch(shipped, (0.4,), 1, 0.04, {"assist": 0.5})
     meta = copy.deepcopy(shipped.meta)
     meta["env_config"]["assist"] = {"stiffness": 1000.0, "damping": 300.0,
-                                    "env_steps": [0, 6000000]}
+                                    "env_steps": [0, 6000000], "unaided": 0.9}
+    meta["env_config"]["command"]["curriculum"] = {"adapt": 0.05, "start": 0.2}
     assisted = dataclasses.replace(shipped, meta=meta)
     env, _, records, _, _ = evaluate.run_batch(assisted, (0.4,), 1, 0.2, {"assist": 0.5})
     assert (env.config.assist.stiffness, env.config.assist.damping) == (500.0, 150.0)
+    assert "unaided" not in records and "command_max" not in records
     assert np.all(records["swing_scale"] == 1.0)
     params = jax.jit(env.reset)(jax.random.PRNGKey(0)).info["params"]
     trucks = env._randomize_index.truck_joints

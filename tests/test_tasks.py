@@ -624,6 +624,85 @@ def test_an_adapting_assist_gives_each_world_less_after_a_long_episode_more_afte
     assert float(state.info["assist_level"]) == 0.75
 
 
+def test_unaided_episodes_ride_without_the_assist_and_leave_the_adapting_level():
+    """`assist.unaided`: a drawn share of the training episodes gets no hand (share 0, no
+    force) and, ending, leaves the world's level; the others get the level and move it."""
+    config = _quiet("skate", reference="none", episode_length=1)   # every step ends one
+    config.assist.update(stiffness=1000.0, damping=300.0, adapt=0.25, adapt_seconds=1.0,
+                         unaided=0.5)
+    env = tasks.make("skate", config, curriculum_worlds=50)
+    states = jax.vmap(env.reset)(jax.random.split(jax.random.PRNGKey(0), 64))
+    unaided = np.asarray(states.info["unaided"])
+    assert 0.3 < unaided.mean() < 0.7
+    step = jax.jit(env.step)
+    for world in (int(np.argmax(unaided)), int(np.argmin(unaided))):
+        state = jax.tree.map(lambda x, w=world: x[w], states)
+        state.info["assist_level"] = jnp.asarray(0.5)
+        state.info["phase"] = jnp.asarray(0.6)                     # mid-swing: the hand weighs
+        state = step(state, jnp.zeros(12))                          # a 20 ms episode ended
+        if unaided[world]:
+            assert float(state.metrics["assist_share"]) == 0.0
+            assert float(state.metrics["assist_force"]) == 0.0
+            assert float(state.info["assist_level"]) == 0.5
+            assert float(state.metrics["unaided"]) == 1
+        else:
+            assert float(state.metrics["assist_share"]) == 0.5
+            assert float(state.info["assist_level"]) == 0.75
+            assert float(state.metrics["unaided"]) == 0
+        assert float(state.metrics["unaided_end"]) == float(unaided[world])
+    bad = _quiet("skate")
+    bad.assist.update(stiffness=1000.0, unaided=1.5)
+    with pytest.raises(ValueError, match="assist.unaided = 1.5: must be in"):
+        tasks.make("skate", bad, curriculum_worlds=50)
+
+
+def test_a_command_curriculum_raises_a_worlds_top_speed_after_a_tracked_command_lowers_on_a_miss():
+    """`command.curriculum`: each world draws ẋ up to its own top, from `start`; a command held
+    `min_seconds` or more raises it by `adapt` when the deck term's mean over it reached
+    `threshold`, lowers it when not, within [start, lin_vel_x[1]]; a shorter one leaves it.
+    Kept across resets; nothing outside training; bad values refused by name."""
+    config = _quiet("skate", reference="none")
+    config.command.curriculum.update(adapt=0.1, start=0.4, threshold=0.8, min_seconds=1.0)
+    low, high = config.command.lin_vel_x
+    env = tasks.make("skate", config, curriculum_worlds=8)
+    states = jax.vmap(env.reset)(jax.random.split(jax.random.PRNGKey(0), 64))
+    assert np.all(np.asarray(states.info["command_max"]) == np.float32(0.4))
+    assert np.all((states.info["command"][:, 0] >= low) & (states.info["command"][:, 0] <= 0.4))
+    state = jax.tree.map(lambda x: x[0], states)
+    assert env.config.command.curriculum.term == "deck_linvel_tracking"
+
+    def adapted(top, steps, score, ended=True):
+        info = dict(state.info, command_max=jnp.asarray(top), command_steps=jnp.asarray(steps),
+                    command_score=jnp.asarray(score))
+        return round(float(env._adapt_command(info, jnp.asarray(ended))), 6)
+
+    assert adapted(0.6, 50, 40.0) == 0.7 and adapted(0.6, 50, 39.0) == 0.5   # 1.0 s, 0.8 of 50
+    assert adapted(0.6, 49, 49.0) == 0.6 and adapted(0.6, 50, 50.0, ended=False) == 0.6
+    assert adapted(0.45, 60, 0.0) == 0.4 and adapted(high - 0.05, 60, 60.0) == round(high, 6)
+    every = env.config.command.resample_every
+    state.info.update(command_max=jnp.asarray(0.6), command_steps=jnp.asarray(every - 1),
+                      command_score=jnp.asarray(float(every)))   # tracked whatever this step adds
+    state = env.step(state, jnp.zeros(12))                        # the command's end
+    assert float(state.info["command_max"]) == pytest.approx(0.7)
+    assert float(state.metrics["command_max"]) == pytest.approx(0.7)
+    assert float(state.info["command_score"]) == 0.0 and int(state.info["command_steps"]) == 0
+    assert low <= float(state.info["command"][0]) <= 0.7
+    plain = tasks.make("skate", config)                              # evaluation's: no curriculum
+    assert "command_max" not in plain.reset(jax.random.PRNGKey(0)).info
+    assert "command_max" not in plain.metric_names()
+    for key, value, match in (("adapt", -0.1, "command.curriculum.adapt = -0.1"),
+                              ("start", 2.0, "command.curriculum.start = 2.0: must be within"),
+                              ("term", "com_over_deck", "command.curriculum.term = "
+                                                        "'com_over_deck': must be a reward term"),
+                              ("threshold", 0.0, "command.curriculum.threshold = 0.0"),
+                              ("min_seconds", 0.0, "command.curriculum.min_seconds = 0.0")):
+        bad = _quiet("skate", reference="none")
+        bad.command.curriculum.update(adapt=0.1)
+        bad.command.curriculum[key] = value
+        with pytest.raises(ValueError, match=match):
+            tasks.make("skate", bad, curriculum_worlds=8)
+
+
 class _FakePolicy:
     def __init__(self, config):
         self.meta = {"env_config": config.to_dict(), "task": "skate"}

@@ -42,6 +42,8 @@ def ride_config(config, seconds: float, conditions: dict) -> ml_collections.Conf
     config.command.resample_every = config.episode_length + 1
     config.reset.random_phase = False
     config.swing_contact_ends_episode.enabled = False   # a training rule: the ride shows
+    config.command.curriculum.adapt = 0.0               # training's, as is `assist.unaided`
+    config.assist.unaided = 0.0
     if "com_off_deck_ends_episode" in config:             # the skate task's training rule
         config.com_off_deck_ends_episode.enabled = False
     if "heading" in config:
@@ -83,7 +85,7 @@ def with_conditions(config, conditions: dict) -> ml_collections.ConfigDict:
         # assist stays whole before env_steps[0]; the curriculum's trucks and swing stay real
         # unless `stiff_trucks` holds them.
         a.update(stiffness=share * a.stiffness, damping=share * a.damping,
-                 env_steps=(1e15, 1e15), adapt=0.0)
+                 env_steps=(1e15, 1e15), adapt=0.0, unaided=0.0)
         if "stiff_trucks" not in conditions:
             config.curriculum.update(truck_stiffness_start=1.0, swing_start=1.0)
     return config

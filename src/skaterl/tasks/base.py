@@ -84,6 +84,7 @@ class LeggedTask(Env):
         self._assist = bool(curriculum_worlds and (config.assist.stiffness > 0
                                                    or config.assist.damping > 0))
         self._assist_adapts = self._assist and config.assist.adapt > 0   # a level per world
+        self._assist_unaided = self._assist and config.assist.unaided > 0   # episodes without
         if self._assist and type(self.task).assist_error is Task.assist_error:
             task_config.fail("assist.stiffness", config.assist.stiffness,
                              f"the {task.name} task has no assist; leave it at 0")
@@ -94,6 +95,8 @@ class LeggedTask(Env):
         self._swing_contact_ends = bool(curriculum_worlds
                                         and config.swing_contact_ends_episode.enabled)
         self._training = bool(curriculum_worlds)   # the task's training rules apply
+        # The command curriculum (`config.command.curriculum`): a top speed per world.
+        self._command_adapts = self._training and config.command.curriculum.adapt > 0
 
     # -- Brax Env interface ---------------------------------------------------------------
     @property
@@ -120,12 +123,13 @@ class LeggedTask(Env):
         return self.task.sample_command(rng)
 
     # -- reset ----------------------------------------------------------------------------
-    def _episode_info(self, rng, command=None, progress=None) -> dict:
-        """Everything an episode starts with besides physics: command, clock, histories."""
+    def _episode_info(self, rng, command=None, progress=None, command_max=None) -> dict:
+        """Everything an episode starts with besides physics: command (drawn up to
+        `command_max` where given), clock, histories."""
         k_cmd, k_phase, k_params, k_shove, k_task, rng = jax.random.split(rng, 6)
         phase = (jax.random.uniform(k_phase) if self.config.reset.random_phase
                  else jnp.zeros(()))
-        command = (self.task.sample_command(k_cmd) if command is None
+        command = (self.task.sample_command(k_cmd, command_max) if command is None
                    else jnp.asarray(command, jnp.float32))
         n = self.action_size
         return {"rng": rng, "command": command, "phase": phase,
@@ -138,6 +142,9 @@ class LeggedTask(Env):
                                                   self.config.domain_randomization, k_params,
                                                   self._truck_factor(progress)),
                 "shove_countdown": self._shove_interval(k_shove),
+                **({"command_score": jnp.zeros(())} if self._command_adapts else {}),
+                **({"unaided": jax.random.uniform(jax.random.fold_in(k_task, 2))
+                    < self.config.assist.unaided} if self._assist_unaided else {}),
                 **self._training_rules(k_task),
                 **self.task.sample_episode(k_task)}
 
@@ -164,7 +171,9 @@ class LeggedTask(Env):
         """A new episode; `command` (ẋ, ẏ, ψ̇) held instead of a drawn one when given."""
         k_pose, k_info, k_obs = jax.random.split(rng, 3)
         start = jnp.zeros(()) if self._curriculum_worlds else None
-        info = self._episode_info(k_info, command, start)
+        top = (jnp.asarray(self.config.command.curriculum.start, jnp.float32)
+               if self._command_adapts else None)
+        info = self._episode_info(k_info, command, start, top)
         noise = self.config.reset.joint_noise
         qpos = jnp.asarray(self.home_qpos).at[self.index.qpos].add(
             jax.random.uniform(k_pose, (self.action_size,), minval=-noise, maxval=noise))
@@ -180,6 +189,8 @@ class LeggedTask(Env):
                         swing_scale=self._swing_scale(start))
             if self._assist_adapts:
                 info["assist_level"] = jnp.ones(())    # kept across resets, as world_steps
+        if self._command_adapts:
+            info["command_max"] = top                  # kept across resets
         return State(pipeline_state=physics, obs=obs, reward=zero, done=zero, metrics=metrics,
                      info=info)
 
@@ -204,17 +215,29 @@ class LeggedTask(Env):
     def _world_assist_share(self, info):
         """This world's share of the assist now: its own level with `assist.adapt`, else the
         schedule's."""
-        if self._assist_adapts:
-            return info["assist_level"]
-        return self.assist_share(info["world_steps"])
+        share = (info["assist_level"] if self._assist_adapts
+                 else self.assist_share(info["world_steps"]))
+        return jnp.where(info["unaided"], 0.0, share) if self._assist_unaided else share
 
     def _adapt_assist(self, info, done):
         """`assist.adapt`: the world's level after this step, lowered by an episode that ended
-        `adapt_seconds` or more in (`task_steps` counting this step), raised by a shorter one."""
+        `adapt_seconds` or more in (`task_steps` counting this step), raised by a shorter one;
+        an `unaided` episode leaves it."""
         a = self.config.assist
         lasted = info["task_steps"] * self.dt >= a.adapt_seconds
+        if self._assist_unaided:
+            done = done & ~info["unaided"]
         change = jnp.where(done, jnp.where(lasted, -a.adapt, a.adapt), 0.0)
         return jnp.clip(info["assist_level"] + change, 0.0, 1.0)
+
+    def _adapt_command(self, info, ended):
+        """The command curriculum: the world's top speed after this step, `adapt` higher if
+        the command that `ended` here was tracked over `min_seconds` or more, lower if not."""
+        c = self.config.command.curriculum
+        held = info["command_steps"] * self.dt >= c.min_seconds
+        tracked = info["command_score"] >= c.threshold * info["command_steps"]
+        change = jnp.where(ended & held, jnp.where(tracked, c.adapt, -c.adapt), 0.0)
+        return jnp.clip(info["command_max"] + change, c.start, self.config.command.lin_vel_x[1])
 
     def _assist_impulse(self, physics, info, share):
         """The world with the assist's impulse over one control step added to the robot's
@@ -265,6 +288,8 @@ class LeggedTask(Env):
                 + (("curriculum", "swing_scale") if self._curriculum_worlds else ())
                 + (("swing_contact_end",) if self._swing_contact_ends else ())
                 + (("assist_force", "assist_share") if self._assist else ())
+                + (("unaided", "unaided_end") if self._assist_unaided else ())
+                + (("command_max",) if self._command_adapts else ())
                 + (self.task.training_metric_names() if self._training else ())
                 + tuple(self._step_metric_names()))
 
@@ -351,7 +376,14 @@ class LeggedTask(Env):
 
         info["command_steps"] = info["command_steps"] + 1
         resample = info["command_steps"] >= self.config.command.resample_every
-        info["command"] = jnp.where(resample, self.task.sample_command(k_cmd), info["command"])
+        top = None
+        if self._command_adapts:
+            info["command_score"] = (info["command_score"]
+                                     + terms[self.config.command.curriculum.term])
+            top = info["command_max"] = self._adapt_command(info, resample | done)
+            info["command_score"] = jnp.where(resample, 0.0, info["command_score"])
+        info["command"] = jnp.where(resample, self.task.sample_command(k_cmd, top),
+                                    info["command"])
         info["command_steps"] = jnp.where(resample, 0, info["command_steps"])
         info.update(rng=rng, truncation=truncated.astype(jnp.float32))
         obs = self._observe(readings, info, k_obs)
@@ -370,6 +402,9 @@ class LeggedTask(Env):
                           if self._swing_contact_ends else {}),
                        **({"assist_force": assist_force, "assist_share": assist_share}
                           if self._assist else {}),
+                       **({"command_max": top} if self._command_adapts else {}),
+                       **({"unaided": info["unaided"], "unaided_end": info["unaided"] & done}
+                          if self._assist_unaided else {}),
                        **rule_metrics,
                        **self.task.step_metrics(readings, info, in_contact, swing, jnp))
         # A diverged world's readings are garbage (not only NaN): its metrics read 0, but for
@@ -378,7 +413,7 @@ class LeggedTask(Env):
                                 jnp.nan_to_num(jnp.asarray(v, jnp.float32)))
                    for k, v in metrics.items()}
 
-        fresh = self._episode_info(k_next, progress=progress)
+        fresh = self._episode_info(k_next, progress=progress, command_max=top)
         fresh.pop("truncation")
         info.update({k: jax.tree.map(lambda new, old: jnp.where(done, new, old), v, info[k])
                      for k, v in fresh.items()})

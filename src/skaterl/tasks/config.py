@@ -45,6 +45,16 @@ def base_config() -> ml_collections.ConfigDict:
             "yaw_rate": (-0.5, 0.5),         # rad/s
             "zero_probability": 0.1,         # share of standing commands (Playground)
             "resample_every": 500,           # control steps (Barkour)
+            # Training only, off at adapt 0: each world's own top of `lin_vel_x`, from `start`
+            # m/s, `adapt` m/s higher after a command it tracked (the reward term `term`'s mean
+            # over the command ≥ `threshold`) and `adapt` lower after one it did not, judging
+            # only commands held `min_seconds` or more (legged_gym's command curriculum, kept
+            # per world as the assist's share is). Draws stay uniform from lin_vel_x[0].
+            "curriculum": {"adapt": 0.0,          # m/s a command
+                           "start": 0.4,          # m/s
+                           "term": "linvel_tracking",
+                           "threshold": 0.8,      # of the term's full score 1
+                           "min_seconds": 3.5},
         },
         "obs_scales": {"yaw_rate": 0.25, "command": (2.0, 2.0, 0.25)},   # (walking paper)
         "noise": {                   # uniform ± level × scale (Playground humanoids)
@@ -91,12 +101,15 @@ def base_config() -> ml_collections.ConfigDict:
         # Whole until `env_steps[0]` env steps (all worlds), fading linearly to none at
         # `env_steps[1]`; or, with `adapt` > 0, each world's own share instead, from 1: `adapt`
         # less after an episode of `adapt_seconds` or more, `adapt` more after a shorter one
-        # (a per-world curriculum, as terrain levels are). The policy does not observe it.
+        # (a per-world curriculum, as terrain levels are). In a drawn `unaided` share of the
+        # episodes the hand is off, and `adapt` leaves the level as it is. The policy does not
+        # observe it.
         "assist": {"stiffness": 0.0,      # N/m
                    "damping": 0.0,        # N·s/m
                    "env_steps": (0, 0),
                    "adapt": 0.0,          # share an episode; 0: the env_steps schedule
-                   "adapt_seconds": 5.0},
+                   "adapt_seconds": 5.0,
+                   "unaided": 0.0},       # share of the episodes without it
         "reset": {"joint_noise": 0.02,    # rad uniform on leg joints (Playground uses 0.05)
                   "random_phase": True},  # start anywhere in the gait cycle (Singh)
         "shoves": {"enabled": True,
@@ -198,6 +211,23 @@ def validate(config, reward_terms: tuple[str, ...]) -> None:
         fail("command.zero_probability", config.command.zero_probability, "must be in [0, 1]")
     if not config.command.resample_every > 0:
         fail("command.resample_every", config.command.resample_every, "must be > 0 steps")
+    ramp = config.command.curriculum
+    if not ramp.adapt >= 0:
+        fail("command.curriculum.adapt", ramp.adapt, "must be ≥ 0 m/s (0: no curriculum)")
+    if ramp.adapt > 0:
+        low, high = config.command.lin_vel_x
+        if not low <= ramp.start <= high:
+            fail("command.curriculum.start", ramp.start,
+                 f"must be within command.lin_vel_x [{low}, {high}] m/s")
+        if config.reward.scales.get(ramp.term, 0.0) == 0.0:
+            weighted = [k for k in reward_terms if config.reward.scales.get(k, 0.0) != 0.0]
+            fail("command.curriculum.term", ramp.term,
+                 f"must be a reward term weighted non-zero; terms: {', '.join(weighted)}")
+        if not 0 < ramp.threshold <= 1:
+            fail("command.curriculum.threshold", ramp.threshold,
+                 "must be in (0, 1] of the term's full score")
+        if not ramp.min_seconds > 0:
+            fail("command.curriculum.min_seconds", ramp.min_seconds, "must be > 0 s")
     unknown = sorted(set(config.reward.scales) - set(reward_terms))
     if unknown:
         fail("reward.scales", unknown[0], f"unknown reward term; terms: {', '.join(reward_terms)}")
@@ -220,6 +250,8 @@ def validate(config, reward_terms: tuple[str, ...]) -> None:
              "(0: the env_steps schedule)")
     if not config.assist.adapt_seconds > 0:
         fail("assist.adapt_seconds", config.assist.adapt_seconds, "must be > 0 s")
+    if not 0 <= config.assist.unaided <= 1:
+        fail("assist.unaided", config.assist.unaided, "must be in [0, 1] of the episodes")
     check_range("shoves.interval", config.shoves.interval, lower=0.0)
     check_range("shoves.speed", config.shoves.speed, lower=0.0)
     if config.shoves.enabled and config.shoves.interval[0] < config.ctrl_dt:

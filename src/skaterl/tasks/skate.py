@@ -244,6 +244,9 @@ class Skate(Task):
         # speed only at the end of each push (docs/reward_audit.md, "The deck's speed
         # swings"). 0 s: instantaneous.
         config.reward.deck_tracking_average_s = 1.75
+        # The command curriculum (off by default) judges the board's speed by the deck term: its
+        # 0.8 is 0.11 m/s from the command.
+        config.command.curriculum.term = "deck_linvel_tracking"
         config.reward.contact_full_force_share = 0.15   # (choice) a pushing left foot carries
         # 10–30 % of the weight (the rider stays on the deck); Singh's m·g/2 scored a real push < 0
         config.reward.left_load_share_max = 0.3   # (choice) of the soles' load on a pushing

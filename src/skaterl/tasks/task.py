@@ -250,13 +250,15 @@ class Task:
         `config.validate`)."""
 
     # -- commands (JAX) ----------------------------------------------------------------------
-    def sample_command(self, rng):
-        """(ẋ, ẏ, ψ̇) uniform in the config's ranges, zero with `zero_probability`."""
+    def sample_command(self, rng, lin_vel_x_max=None):
+        """(ẋ, ẏ, ψ̇) uniform in the config's ranges, zero with `zero_probability`; ẋ up to
+        `lin_vel_x_max` instead of the range's top where given (the command curriculum's)."""
         import jax
         import jax.numpy as jnp
         c = self.config.command
         kx, ky, kz, k0 = jax.random.split(rng, 4)
-        command = jnp.array([jax.random.uniform(kx, minval=c.lin_vel_x[0], maxval=c.lin_vel_x[1]),
+        top = c.lin_vel_x[1] if lin_vel_x_max is None else lin_vel_x_max
+        command = jnp.array([jax.random.uniform(kx, minval=c.lin_vel_x[0], maxval=top),
                              jax.random.uniform(ky, minval=c.lin_vel_y[0], maxval=c.lin_vel_y[1]),
                              jax.random.uniform(kz, minval=c.yaw_rate[0], maxval=c.yaw_rate[1])])
         return jnp.where(jax.random.uniform(k0) < c.zero_probability, 0.0, command)
