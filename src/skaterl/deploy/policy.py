@@ -118,7 +118,8 @@ def task_meta(env, config) -> dict:
         "gait": {k: v if isinstance(v, str) else float(v) for k, v in config.gait.items()},
         "obs_scales": {"yaw_rate": float(config.obs_scales.yaw_rate),
                        "command": [float(x) for x in config.obs_scales.command]},
-        "command": {k: list(v) if isinstance(v, tuple) else v for k, v in config.command.items()},
+        "command": {k: list(v) if isinstance(v, tuple) else v for k, v in config.command.items()
+                    if k != "curriculum"},   # training's own (in env_config)
         "env_config": json.loads(config.to_json()),
     }
 
