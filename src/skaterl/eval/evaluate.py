@@ -85,7 +85,7 @@ def with_conditions(config, conditions: dict) -> ml_collections.ConfigDict:
         # assist stays whole before env_steps[0]; the curriculum's trucks and swing stay real
         # unless `stiff_trucks` holds them.
         a.update(stiffness=share * a.stiffness, damping=share * a.damping,
-                 env_steps=(1e15, 1e15), adapt=0.0, unaided=0.0)
+                 env_steps=(1e15, 1e15), adapt=0.0)   # `unaided`: off in `ride_config`
         if "stiff_trucks" not in conditions:
             config.curriculum.update(truck_stiffness_start=1.0, swing_start=1.0)
     return config
