@@ -396,3 +396,66 @@ def test_a_run_folder_keeps_its_newest_keep_checkpoints_and_refuses_none(tmp_pat
     train.apply_override(config, "run.keep_checkpoints=0")
     with pytest.raises(ValueError, match=r"run.keep_checkpoints = 0: must be a whole number ≥ 1"):
         train_config.validate(config)
+
+
+def test_a_privileged_critic_sees_the_hidden_state_and_a_run_resumed_with_it_keeps_its_critic(
+        smoke_run, tmp_path):
+    import shutil
+
+    import jax
+
+    from skaterl import tasks
+    from skaterl.deploy import policy as policy_lib
+    from skaterl.train import loop as loop_lib
+    from skaterl.train import ppo as ppo_lib
+
+    run = tmp_path / "smoke"
+    shutil.copytree(smoke_run.run_dir, run)
+    config = train.load_run_config(run)
+    train.apply_override(config, "env.privileged_critic=True")
+    env = tasks.make("skate", config.env, backend="cpu", curriculum_worlds=config.ppo.num_envs)
+    n, k = env.observation_size, env.privileged_size
+    # outside training (eval, deploy-sim, play) there is none
+    assert tasks.make("skate", config.env, backend="cpu").privileged_size == 0
+    # the physics (base velocities, soles' loads, deck roll and pitch, CoM beside the line),
+    # then the episode's four hidden draws; right after a reset, the first state's physics
+    state = env.reset(jax.random.PRNGKey(3))
+    privileged = np.asarray(state.info["privileged"])
+    assert privileged.shape == (k,) and k == 11 + 4
+    np.testing.assert_array_equal(privileged[:-4], state.info["first_privileged"])
+    assert np.abs(privileged[6:8]).sum() > 0.5          # the soles carry the robot
+    shove = state.info["shove_countdown"] * env.dt / config.env.shoves.interval[1]
+    np.testing.assert_allclose(privileged[-1], shove, rtol=1e-6)
+
+    # resumed with it turned on: the critic's first layer gains zero rows, so it values every
+    # state as the saved critic did, whatever the new inputs read; the actor is the saved one
+    algo = ppo_lib.PPO(env, config.ppo, ppo_lib.Layout.of(config.ppo, 1, 1))
+    template = loop_lib.local(algo.init(jax.random.PRNGKey(config.seed)))
+    saved = ckpt.latest(run / "checkpoints")
+    loaded, _ = ckpt.load(saved, template, expect={"observation_size": n})
+    first = lambda tree: jax.tree.map(lambda x: x[0], tree)   # noqa: E731  device 0
+    old_value = first(ckpt.read_subtree(saved, ("train", "params", "value")))
+    new_value = first(loaded.train.params.value)
+    kernel = new_value["params"]["hidden_0"]["kernel"]
+    assert old_value["params"]["hidden_0"]["kernel"].shape[0] == n and kernel.shape[0] == n + k
+    np.testing.assert_array_equal(kernel[:n], old_value["params"]["hidden_0"]["kernel"])
+    assert not np.any(kernel[n:])
+    normalizer = first(loaded.train.normalizer)
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(6, n)).astype(np.float32)
+    both = np.concatenate([obs, rng.normal(size=(6, k)).astype(np.float32)], axis=-1)
+    plain = ppo_lib.make_networks(n, env.action_size, config.ppo)
+    np.testing.assert_allclose(algo.networks.value_network.apply(normalizer, new_value, both),
+                               plain.value_network.apply(normalizer, old_value, obs), rtol=1e-5,
+                               atol=1e-5)
+    actor = first(loaded.train.params.policy)
+    np.testing.assert_array_equal(algo.networks.policy_network.apply(normalizer, actor, both),
+                                  plain.policy_network.apply(normalizer, actor, obs))
+
+    # and it trains on: one more iteration, finite, the exported actor still the observation's
+    config.ppo.num_timesteps = config.ppo.num_timesteps + algo.layout.steps_per_iteration
+    resumed = train.train(config, run_dir=run, resume=True, progress=False)
+    assert resumed.iteration == smoke_run.iteration + 1
+    path, arrays = _arrays(run)
+    assert all(np.all(np.isfinite(a)) for a in arrays.values() if a.dtype.kind == "f")
+    assert policy_lib.load(run).observation_size == n

@@ -36,6 +36,7 @@ jax.tree_util.register_dataclass(Readings, data_fields=[f.name for f in
 # The shared observation parts draw their noise from the first four of five keys, in this
 # order; a task's own noised parts split the fifth.
 _SHARED_NOISE_KEYS = ("projected_gravity", "yaw_rate", "joint_pos", "joint_vel")
+_PRIVILEGED_DRAWS = 4   # `Env._privileged_draws`
 
 
 class LeggedTask(Env):
@@ -97,6 +98,8 @@ class LeggedTask(Env):
         self._training = bool(curriculum_worlds)   # the task's training rules apply
         # The command curriculum (`config.command.curriculum`): a top speed per world.
         self._command_adapts = self._training and config.command.curriculum.adapt > 0
+        # Training's critic inputs (`config.privileged_critic`), in `info["privileged"]`.
+        self._privileged = self._training and bool(config.privileged_critic)
 
     # -- Brax Env interface ---------------------------------------------------------------
     @property
@@ -117,6 +120,35 @@ class LeggedTask(Env):
 
     def observation_layout(self) -> list[tuple[str, int]]:
         return self.task.observation_layout()
+
+    @property
+    def privileged_size(self) -> int:
+        """Size of what training's critic sees besides the observation (`info["privileged"]`);
+        0 without `privileged_critic` or outside training."""
+        if not self._privileged:
+            return 0
+        z = lambda n: np.zeros(n, np.float32)   # noqa: E731
+        m = self.model
+        with np.errstate(all="ignore"):
+            readings = self.task.read(self.index, z(m.nq), z(m.nv), z(m.nsensordata), np)
+            physics = np.concatenate([np.atleast_1d(x) for x in self.task.privileged(readings,
+                                                                                     np)])
+        return physics.size + _PRIVILEGED_DRAWS
+
+    def _privileged_physics(self, readings) -> jax.Array:
+        parts = jnp.concatenate([jnp.atleast_1d(x) for x in self.task.privileged(readings, jnp)])
+        return jnp.clip(jnp.nan_to_num(parts, nan=0.0, posinf=0.0, neginf=0.0), -10.0, 10.0)
+
+    def _privileged_draws(self, info) -> jax.Array:
+        """The episode's hidden draws, `_PRIVILEGED_DRAWS` of them: unaided, the assist's share
+        now, the swing rule, the seconds to the next shove over the longest interval."""
+        no = jnp.zeros(())
+        unaided = info["unaided"].astype(jnp.float32) if self._assist_unaided else no
+        share = self._world_assist_share(info) if self._assist else no
+        rule = info["swing_rule"].astype(jnp.float32) if self._swing_contact_ends else no
+        shove = (info["shove_countdown"] * self.dt / self.config.shoves.interval[1]
+                 if self.config.shoves.enabled else no)
+        return jnp.stack([unaided, share, rule, jnp.clip(shove, 0.0, 2.0)])
 
     # -- commands -------------------------------------------------------------------------
     def sample_command(self, rng) -> jax.Array:
@@ -191,6 +223,12 @@ class LeggedTask(Env):
                 info["assist_level"] = jnp.ones(())    # kept across resets, as world_steps
         if self._command_adapts:
             info["command_max"] = top                  # kept across resets
+        if self._privileged:
+            # What the critic sees right after a reset: Brax's auto-reset restores this first
+            # state, so its physics part is kept (as `first_obs` is).
+            info["first_privileged"] = self._privileged_physics(readings)
+            info["privileged"] = jnp.concatenate([info["first_privileged"],
+                                                  self._privileged_draws(info)])
         return State(pipeline_state=physics, obs=obs, reward=zero, done=zero, metrics=metrics,
                      info=info)
 
@@ -417,6 +455,10 @@ class LeggedTask(Env):
         fresh.pop("truncation")
         info.update({k: jax.tree.map(lambda new, old: jnp.where(done, new, old), v, info[k])
                      for k, v in fresh.items()})
+        if self._privileged:
+            physics_part = jnp.where(done, info["first_privileged"],
+                                     self._privileged_physics(readings))
+            info["privileged"] = jnp.concatenate([physics_part, self._privileged_draws(info)])
         return state.replace(pipeline_state=physics, obs=obs, reward=reward,
                              done=done.astype(jnp.float32), metrics=metrics, info=info)
 

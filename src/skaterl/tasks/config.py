@@ -93,6 +93,14 @@ def base_config() -> ml_collections.ConfigDict:
         # on a forbidden contact). Off: such a touchdown only costs what the reward charges
         # (docs/reward_audit.md, "r16–r19").
         "swing_contact_ends_episode": {"enabled": False, "grace": 0.1, "share": 1.0},
+        # Training only: the critic also sees what the policy does not (an asymmetric
+        # actor-critic, as legged-locomotion codes train): the task's `Task.privileged`
+        # physics (skate: the base's velocities, the soles' loads, the deck's roll and pitch,
+        # the CoM beside the deck's line) and the episode's hidden draws (whether the assist
+        # holds it and how much, whether the swing rule holds, the time to the next shove).
+        # The policy and everything exported from it are unchanged. A run resumed with it
+        # turned on keeps its critic: the new inputs enter its first layer at zero weight.
+        "privileged_critic": False,
         # Training only, off at stiffness 0: a hand that holds the rider up while it learns
         # (assistive-force curricula of legged RL). Each control step, while the task's
         # `Task.assist_error` weighs in (skate: the left foot's swing), the robot's whole body

@@ -457,6 +457,13 @@ class Skate(Task):
                 noised("deck_linvel", to_heading(d["deck_linvel"], r.yaw, xp)),
                 noised("deck_angvel", to_heading(d["deck_angvel"], r.yaw, xp))]
 
+    def privileged(self, r, xp):
+        """The shared parts, then the deck's roll and pitch (× 10, rad) and the CoM beside the
+        deck centre's line (× 10, m): what the trucks hold, which the policy only infers."""
+        deck_roll, deck_pitch, deck_yaw = roll_pitch_yaw(r.task["deck_quat"], xp)
+        return super().privileged(r, xp) + [xp.stack([deck_roll, deck_pitch]) * 10.0,
+                                            com_beside_deck(r, xp, deck_yaw)[None] * 10.0]
+
     def action_offset(self, info, xp):
         """The push (`tasks.reference`) at the phase this control step ends at and the
         commanded speed, faded in from the episode's start."""

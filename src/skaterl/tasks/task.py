@@ -319,6 +319,13 @@ class Task:
         """The task's own observation parts, after the shared ones."""
         return []
 
+    def privileged(self, r: Readings, xp) -> list:
+        """What training's critic sees besides the policy's observation (`privileged_critic`),
+        from physics alone, noiseless and scaled to about ±1: the base's angular velocity
+        (× 0.25) and linear velocity in the heading frame, each sole's load over the weight."""
+        return [r.gyro_local * 0.25, to_heading(r.base_linvel_world, r.yaw, xp),
+                r.foot_force / self.robot_weight]
+
     def action_offset(self, info: dict, xp):
         """Rad added to the default pose under the action, from the step's input state (its
         clock, command and `task_steps`, the control steps taken so far in the episode): the

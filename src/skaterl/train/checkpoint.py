@@ -111,6 +111,24 @@ STEP_OUTPUTS = ".env_state.metrics["
 EPISODE_STATE = ".env_state.info["
 
 
+# The critic's first layer, in the parameters and in the optimiser's moments: a checkpoint
+# whose critic read fewer inputs (a run resumed with `privileged_critic` turned on) resumes with
+# the saved layer and the new inputs' rows at 0, so the critic starts as the saved one.
+CRITIC_FIRST_LAYER = "value['params']['hidden_0']['kernel']"
+
+
+def _widened_critic(name: str, got: np.ndarray, want) -> np.ndarray:
+    """`got` with zero rows added to `want`'s shape, for the critic's first layer; else `got`."""
+    shape = tuple(np.shape(want))
+    if (not name.endswith(CRITIC_FIRST_LAYER) or got.ndim != len(shape) or got.ndim < 2
+            or got.shape[:-2] != shape[:-2] or got.shape[-1] != shape[-1]
+            or got.shape[-2] >= shape[-2]):
+        return got
+    pad = [(0, 0)] * got.ndim
+    pad[-2] = (0, shape[-2] - got.shape[-2])
+    return np.pad(got, pad)
+
+
 def load(path: Path, template, expect: dict, process_index: int = 0):
     """The checkpoint's arrays in the structure of `template`, after checking `expect`
     (e.g. task, observation size) against its meta and every leaf's shape and dtype."""
@@ -132,7 +150,8 @@ def load(path: Path, template, expect: dict, process_index: int = 0):
         with np.load(file, allow_pickle=False) as data:
             # A per-step output or episode state the checkpoint predates starts as the
             # template's value.
-            arrays = [data[f"leaf_{saved[name]:05d}"] if name in saved else np.asarray(want)
+            arrays = [_widened_critic(name, data[f"leaf_{saved[name]:05d}"], want)
+                      if name in saved else np.asarray(want)
                       for name, want in zip(paths, leaves)]
     except FileNotFoundError:
         raise CheckpointError(f"checkpoint {path} has no arrays for process "

@@ -82,13 +82,32 @@ class Layout:
                    iterations=max(1, -(-ppo.num_timesteps // steps)))
 
 
-def make_networks(observation_size: int, action_size: int, ppo) -> ppo_networks.PPONetworks:
-    """Brax's PPO networks, the actor's tanh-normal spread × `ppo.noise_scale`."""
-    networks = ppo_networks.make_ppo_networks(
-        observation_size, action_size,
-        preprocess_observations_fn=running_statistics.normalize,
-        policy_hidden_layer_sizes=tuple(ppo.policy_hidden_layer_sizes),
-        value_hidden_layer_sizes=tuple(ppo.value_hidden_layer_sizes))
+def make_networks(observation_size: int, action_size: int, ppo,
+                  privileged_size: int = 0) -> ppo_networks.PPONetworks:
+    """Brax's PPO networks, the actor's tanh-normal spread × `ppo.noise_scale`. With
+    `privileged_size` > 0 (an asymmetric actor-critic) the networks read the observation
+    followed by that many privileged inputs: the actor the normalised observation alone, the
+    critic that and the privileged inputs as they come (the task scales them)."""
+    sizes = dict(policy_hidden_layer_sizes=tuple(ppo.policy_hidden_layer_sizes),
+                 value_hidden_layer_sizes=tuple(ppo.value_hidden_layer_sizes))
+    if privileged_size == 0:
+        networks = ppo_networks.make_ppo_networks(
+            observation_size, action_size,
+            preprocess_observations_fn=running_statistics.normalize, **sizes)
+    else:
+        n = observation_size
+
+        def actor_input(obs, normalizer):
+            return running_statistics.normalize(obs[..., :n], normalizer)
+
+        def critic_input(obs, normalizer):
+            return jnp.concatenate([actor_input(obs, normalizer), obs[..., n:]], axis=-1)
+
+        networks = ppo_networks.make_ppo_networks(
+            n, action_size, preprocess_observations_fn=actor_input, **sizes)
+        critic = ppo_networks.make_ppo_networks(
+            n + privileged_size, action_size, preprocess_observations_fn=critic_input, **sizes)
+        networks = networks.replace(value_network=critic.value_network)
     if ppo.noise_scale == 1.0:
         return networks
     return networks.replace(parametric_action_distribution=distribution.NormalTanhDistribution(
@@ -122,7 +141,11 @@ class PPO:
         self.env = wrap_for_training(env)
         self.ppo = ppo
         self.layout = layout
-        self.networks = make_networks(env.observation_size, env.action_size, ppo)
+        self.observation_size = env.observation_size
+        # what the critic sees besides the observation: the task's `info["privileged"]`
+        self.privileged_size = getattr(env, "privileged_size", 0)
+        self.networks = make_networks(env.observation_size, env.action_size, ppo,
+                                      self.privileged_size)
         self.optimizer = make_optimizer(ppo)
         self.make_policy = ppo_networks.make_inference_fn(self.networks)
         self.envs_per_device = ppo.num_envs // layout.num_devices
@@ -162,6 +185,13 @@ class PPO:
         return state, Episodes(reward=zeros, length=zeros), k_loop
 
     # -- one iteration --------------------------------------------------------------------
+    def _networks_input(self, state):
+        """What a transition stores for the networks: the observation, then the critic's
+        privileged inputs where it has them (the actor reads the first part)."""
+        if not self.privileged_size:
+            return state.obs
+        return jnp.concatenate([state.obs, state.info["privileged"]], axis=-1)
+
     def _env_step(self, policy, carry, key):
         state, episodes = carry
         action, policy_extras = policy(state.obs, key)
@@ -173,8 +203,8 @@ class PPO:
                     "episode_length": jnp.sum(length * done)}
         episodes = Episodes(reward=reward * (1 - done), length=length * (1 - done))
         transition = types.Transition(
-            observation=state.obs, action=action, reward=next_state.reward,
-            discount=1 - next_state.done, next_observation=next_state.obs,
+            observation=self._networks_input(state), action=action, reward=next_state.reward,
+            discount=1 - next_state.done, next_observation=self._networks_input(next_state),
             extras={"policy_extras": policy_extras,
                     "state_extras": {"truncation": next_state.info["truncation"]}})
         step_metrics = {k: jnp.mean(v) for k, v in next_state.metrics.items()}
@@ -230,8 +260,8 @@ class PPO:
         key, k_collect, k_sgd = jax.random.split(carry.key, 3)
         env_state, episodes, data, finished, step_metrics = self._collect(
             train, carry.env_state, carry.episodes, k_collect)
-        normalizer = running_statistics.update(train.normalizer, data.observation,
-                                               pmap_axis_name=AXIS)
+        normalizer = running_statistics.update(
+            train.normalizer, data.observation[..., :self.observation_size], pmap_axis_name=AXIS)
         entropy = entropy_cost(self.ppo, train.env_steps)
         (params, opt_state, _), loss_metrics = jax.lax.scan(
             functools.partial(self._epoch, normalizer, entropy, data),
