@@ -399,9 +399,7 @@ def test_a_run_folder_keeps_its_newest_keep_checkpoints_and_refuses_none(tmp_pat
 
 
 def test_a_privileged_critic_sees_the_hidden_state_and_a_run_resumed_with_it_keeps_its_critic(
-        smoke_run, tmp_path):
-    import shutil
-
+        tmp_path):
     import jax
 
     from skaterl import tasks
@@ -409,9 +407,13 @@ def test_a_privileged_critic_sees_the_hidden_state_and_a_run_resumed_with_it_kee
     from skaterl.train import loop as loop_lib
     from skaterl.train import ppo as ppo_lib
 
-    run = tmp_path / "smoke"
-    shutil.copytree(smoke_run.run_dir, run)
+    # a run from before the key (a critic on the observation alone), two iterations of four
+    plain = train.train(_smoke(tmp_path, "plain", **{"env.privileged_critic": False}),
+                        progress=False, stop_after=2)
+    run = plain.run_dir
     config = train.load_run_config(run)
+    assert not config.env.privileged_critic
+    assert train.make_config("skate", "smoke").env.privileged_critic    # the skate default
     train.apply_override(config, "env.privileged_critic=True")
     env = tasks.make("skate", config.env, backend="cpu", curriculum_worlds=config.ppo.num_envs)
     n, k = env.observation_size, env.privileged_size
@@ -444,18 +446,17 @@ def test_a_privileged_critic_sees_the_hidden_state_and_a_run_resumed_with_it_kee
     rng = np.random.default_rng(0)
     obs = rng.normal(size=(6, n)).astype(np.float32)
     both = np.concatenate([obs, rng.normal(size=(6, k)).astype(np.float32)], axis=-1)
-    plain = ppo_lib.make_networks(n, env.action_size, config.ppo)
+    without = ppo_lib.make_networks(n, env.action_size, config.ppo)
     np.testing.assert_allclose(algo.networks.value_network.apply(normalizer, new_value, both),
-                               plain.value_network.apply(normalizer, old_value, obs), rtol=1e-5,
-                               atol=1e-5)
+                               without.value_network.apply(normalizer, old_value, obs),
+                               rtol=1e-5, atol=1e-5)
     actor = first(loaded.train.params.policy)
     np.testing.assert_array_equal(algo.networks.policy_network.apply(normalizer, actor, both),
-                                  plain.policy_network.apply(normalizer, actor, obs))
+                                  without.policy_network.apply(normalizer, actor, obs))
 
-    # and it trains on: one more iteration, finite, the exported actor still the observation's
-    config.ppo.num_timesteps = config.ppo.num_timesteps + algo.layout.steps_per_iteration
+    # and it trains on to the end, finite, the exported actor still the observation's
     resumed = train.train(config, run_dir=run, resume=True, progress=False)
-    assert resumed.iteration == smoke_run.iteration + 1
+    assert resumed.finished and resumed.iteration == 4
     path, arrays = _arrays(run)
     assert all(np.all(np.isfinite(a)) for a in arrays.values() if a.dtype.kind == "f")
     assert policy_lib.load(run).observation_size == n

@@ -297,6 +297,7 @@ PREDATED = {
     "reward.scales.deck_roll": 0.0,  # before the term: not scored
     "reward.left_swing_speed_touching": "over_deck",   # before: as while the foot is up
     "deck_foot_ahead": 0.08,         # before: the right foot over the front bolts
+    "privileged_critic": False,      # before: the critic reads the policy's observation
 }
 
 

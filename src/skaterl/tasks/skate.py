@@ -224,6 +224,12 @@ class Skate(Task):
         # docs/reward_audit.md, "r16–r19").
         config.swing_contact_ends_episode.enabled = True
         config.swing_contact_ends_episode.share = 0.5
+        # (choice) The critic also reads what the policy does not (`privileged_critic`): the
+        # deck's roll, the CoM beside its line, the base's velocities, the episode's hidden
+        # draws. Resumed with it from s21's 1613, s22's unaided training episodes grew from 190
+        # to 250 steps in 200 iterations while s21's stayed at ~195 (docs/reward_audit.md,
+        # "A critic that sees the deck").
+        config.privileged_critic = True
         # (choice) The policy acts around the paper's push (`tasks.reference`: the left sole
         # planted and sweeping back for 0.75 s, then swung forward 8 cm up for 1.0 s, as joint
         # angles from the stance IK on the gait clock), with a smaller residual (0.2 rad).
