@@ -227,8 +227,9 @@ class Skate(Task):
         # (choice) The critic also reads what the policy does not (`privileged_critic`): the
         # deck's roll, the CoM beside its line, the base's velocities, the episode's hidden
         # draws. Resumed with it from s21's 1613, s22's unaided training episodes grew from 190
-        # to 250 steps in 200 iterations while s21's stayed at ~195 (docs/reward_audit.md,
-        # "A critic that sees the deck").
+        # to 220 steps in 140 iterations while s21's beside it stayed at ~197, and on to ~500
+        # (10 s): the first rider to stay up unaided (docs/reward_audit.md, "A critic that sees
+        # the deck").
         config.privileged_critic = True
         # (choice) The policy acts around the paper's push (`tasks.reference`: the left sole
         # planted and sweeping back for 0.75 s, then swung forward 8 cm up for 1.0 s, as joint
