@@ -127,13 +127,15 @@ class LeggedTask(Env):
         0 without `privileged_critic` or outside training."""
         if not self._privileged:
             return 0
+        with np.errstate(all="ignore"):
+            parts = self.task.privileged(self._zero_readings(), np)
+        return sum(np.size(x) for x in parts) + _PRIVILEGED_DRAWS
+
+    def _zero_readings(self) -> Readings:
+        """The task's readings of an all-zero state, in numpy: what sizes and names come from."""
         z = lambda n: np.zeros(n, np.float32)   # noqa: E731
         m = self.model
-        with np.errstate(all="ignore"):
-            readings = self.task.read(self.index, z(m.nq), z(m.nv), z(m.nsensordata), np)
-            physics = np.concatenate([np.atleast_1d(x) for x in self.task.privileged(readings,
-                                                                                     np)])
-        return physics.size + _PRIVILEGED_DRAWS
+        return self.task.read(self.index, z(m.nq), z(m.nv), z(m.nsensordata), np)
 
     def _privileged_physics(self, readings) -> jax.Array:
         parts = jnp.concatenate([jnp.atleast_1d(x) for x in self.task.privileged(readings, jnp)])
@@ -334,9 +336,8 @@ class LeggedTask(Env):
     def _step_metric_names(self) -> tuple[str, ...]:
         """The task's per-step metrics, named by evaluating them once in numpy on zeros."""
         z = lambda n: np.zeros(n, np.float32)   # noqa: E731
-        m = self.model
         with np.errstate(all="ignore"):
-            readings = self.task.read(self.index, z(m.nq), z(m.nv), z(m.nsensordata), np)
+            readings = self._zero_readings()
             info = {**self.task.episode_state(np), "command": z(3), "phase": np.zeros(()),
                     "last_action": z(self.action_size)}
             return tuple(self.task.step_metrics(readings, info, np.ones(2, bool), z(2), np))
