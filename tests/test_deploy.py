@@ -323,6 +323,25 @@ def test_deploy_sim_runs_the_onnx_policy_at_1khz_and_reports_eval_metrics(export
          str(exported)], capture_output=True, text=True, check=True).stdout.split()
 
 
+def test_eval_and_deploy_sim_start_a_ride_where_a_robot_at_rest_can_follow_the_clock(
+        smoke_policy, exported):
+    # skate: the 0.75 s double support less the reference's 0.5 s fade-in; walk's right swing
+    # starts the cycle, so its rides start at phase 0
+    skate, walk = (tasks.task_class(t) for t in ("skate", "walk"))
+    assert skate.rest_start_phases(tasks.default_config("skate")) == pytest.approx((0.0, 0.25 / 1.75))
+    assert walk.rest_start_phases(tasks.default_config("walk")) == (0.0, 0.0)
+    assert skate.gait_schedule(tasks.default_config("skate")).rest_start(0.9) == (0.0, 0.0)
+    config = evaluate.eval_config(smoke_policy, 2.0, {})
+    low, high = tasks.task_class(smoke_policy.meta["task"]).rest_start_phases(config)
+    assert config.reset.random_phase and tuple(config.reset.phase_range) == (low, high) and high > 0
+    env = tasks.make(smoke_policy.meta["task"], config)
+    phases = np.asarray(jax.vmap(env.reset)(jax.random.split(jax.random.PRNGKey(0), 16)).info["phase"])
+    assert np.all((low <= phases) & (phases < high)) and np.ptp(phases) > 0.5 * (high - low)
+    policy = sim2sim.load_any(exported)
+    starts = [sim2sim.Runner(policy, seed=s).time_phase for s in range(8)]
+    assert all(low <= p < high for p in starts) and len(set(starts)) == 8
+
+
 def test_eval_writes_metrics_and_plots(smoke_policy, tmp_path):
     result = evaluate.evaluate(smoke_policy, speeds=(0.2, 0.6), episodes=2, seconds=1.0,
                                conditions={"friction": 0.6, "board_mass": 1.2}, out=tmp_path)

@@ -315,6 +315,8 @@ def test_shoves_change_the_base_velocity_when_switched_on():
     ({"reward.com_over_deck_sigma": -1.0}, r"reward.com_over_deck_sigma = -1.0: must be > 0 m²"),
     ({"reward.com_over_deck_lead": 0.5},
      r"reward.com_over_deck_lead = 0.5: must be in \[0, 0.375\] s"),
+    ({"reset.phase_range": (0.5, 1.5)}, r"reset.phase_range = \(0.5, 1.5\): must be \(low, "
+                                         r"high\) fractions of the gait cycle"),
     ({"deck_foot_ahead": -0.3}, r"deck_foot_ahead = -0.3: must be in \[-0.295, 0.295\] m"),
     ({"servo_force_limits": "v2"}, r"servo_force_limits = 'v2': must be one of urdf_v1, "
                                    r"pal_mjlab"),

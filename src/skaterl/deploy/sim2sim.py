@@ -71,7 +71,8 @@ class Runner:
     phase: float = 0.0
     episode: dict | None = None     # the task's episode state to start from (e.g. skate's
                                     # heading_target); None: the task's nominal start
-    seed: int | None = None         # None: the home pose; else joint noise and a random phase
+    seed: int | None = None         # None: the home pose; else joint noise and a start phase
+                                    # (`Task.rest_start_phases`)
 
     def __post_init__(self):
         meta = self.policy.meta
@@ -119,7 +120,7 @@ class Runner:
             rng = np.random.default_rng(self.seed)
             noise = self.config.reset.joint_noise
             self.data.qpos[self.index.qpos] += rng.uniform(-noise, noise, len(self.index.qpos))
-            phase = float(rng.uniform())
+            phase = float(rng.uniform(*self.task.rest_start_phases(self.config)))
         mujoco.mj_forward(self.model, self.data)
         self.info = {**self.task.episode_state(np), **(self.episode or {}),
                      "command": np.array(self.command, float), "phase": np.float64(phase),
@@ -187,7 +188,8 @@ def deploy_sim(source, speeds=EVAL_SPEEDS, seconds=20.0, sim_dt=0.001,
                episodes: int = 1, seed: int = 0):
     """The eval metrics of `source` (a policy.onnx or policy folder) in plain MuJoCo:
     `episodes` per speed; one episode starts from the home pose, more start from seeded joint
-    noise and a random clock phase."""
+    noise and a clock phase drawn where a robot at rest can start it
+    (`Task.rest_start_phases`)."""
     from skaterl.tasks import metrics
     policy = load_any(source)
     meta = policy.meta

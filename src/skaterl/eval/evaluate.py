@@ -1,8 +1,9 @@
 """`skaterl eval`: a policy over a grid of commanded speeds, many episodes each, in one batch.
 
 Worlds run the task's jitted step on a physics backend with the policy's deterministic action;
-each world keeps its speed for the whole episode (no resampling) and counts until its first
-termination. Randomisation, noise and shoves are off unless a condition turns one on:
+each world keeps its speed for the whole episode (no resampling), starts at rest with its clock
+at a phase drawn where it can start from rest (`Task.rest_start_phases`: for skate, the first
+0.25 s of the double support) and counts until its first termination. Randomisation, noise and shoves are off unless a condition turns one on:
 `friction` (ground μ), `grip` (grip-tape μ), `board_mass` and `truck_stiffness` (scales, as
 training's domain randomisation draws them), `stiff_trucks` (a factor on the trucks' stiffness
 and damping, as the training curriculum's stiff start), `shove` (m/s, every 5–10 s) and
@@ -29,9 +30,15 @@ from skaterl.tasks import config as task_config
 
 
 def eval_config(policy: Policy, seconds: float, conditions: dict) -> ml_collections.ConfigDict:
-    return ride_config(task_config.with_defaults(policy.meta["env_config"],
-                                                 tasks.default_config(policy.meta["task"])),
-                       seconds, conditions)
+    """`ride_config` of the policy's task, each world's clock started at a phase drawn where a
+    robot at rest can start it (`Task.rest_start_phases`)."""
+    name = policy.meta["task"]
+    config = ride_config(task_config.with_defaults(policy.meta["env_config"],
+                                                   tasks.default_config(name)),
+                         seconds, conditions)
+    config.reset.random_phase = True
+    config.reset.phase_range = tasks.task_class(name).rest_start_phases(config)
+    return config
 
 
 def ride_config(config, seconds: float, conditions: dict) -> ml_collections.ConfigDict:

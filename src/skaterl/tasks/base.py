@@ -161,8 +161,9 @@ class LeggedTask(Env):
         """Everything an episode starts with besides physics: command (drawn up to
         `command_max` where given), clock, histories."""
         k_cmd, k_phase, k_params, k_shove, k_task, rng = jax.random.split(rng, 6)
-        phase = (jax.random.uniform(k_phase) if self.config.reset.random_phase
-                 else jnp.zeros(()))
+        low, high = self.config.reset.phase_range
+        phase = (jax.random.uniform(k_phase, minval=low, maxval=high)
+                 if self.config.reset.random_phase else jnp.zeros(()))
         command = (self.task.sample_command(k_cmd, command_max) if command is None
                    else jnp.asarray(command, jnp.float32))
         n = self.action_size

@@ -119,7 +119,10 @@ def base_config() -> ml_collections.ConfigDict:
                    "adapt_seconds": 5.0,
                    "unaided": 0.0},       # share of the episodes without it
         "reset": {"joint_noise": 0.02,    # rad uniform on leg joints (Playground uses 0.05)
-                  "random_phase": True},  # start anywhere in the gait cycle (Singh)
+                  "random_phase": True,   # start anywhere in the gait cycle (Singh)
+                  # fractions of the cycle a random start phase is drawn from (training: the
+                  # whole cycle; eval and deploy-sim: `Task.rest_start_phases`)
+                  "phase_range": (0.0, 1.0)},
         "shoves": {"enabled": True,
                    "interval": (5.0, 10.0),   # s between shoves (Playground humanoids)
                    "speed": (0.1, 0.5)},      # m/s base velocity change, random direction
@@ -213,6 +216,10 @@ def validate(config, reward_terms: tuple[str, ...]) -> None:
         fail("curriculum.truck_stiffness_start", curriculum.truck_stiffness_start,
              "must be > 0 (a factor on the truck stiffness; 1 = none)")
     check_range("curriculum.env_steps", curriculum.env_steps, lower=0.0)
+    check_range("reset.phase_range", config.reset.phase_range, lower=0.0)
+    if config.reset.phase_range[1] > 1:
+        fail("reset.phase_range", config.reset.phase_range,
+             "must be (low, high) fractions of the gait cycle, 0 ≤ low ≤ high ≤ 1")
     for key in ("lin_vel_x", "lin_vel_y", "yaw_rate"):
         check_range(f"command.{key}", config.command[key])
     if not 0 <= config.command.zero_probability <= 1:

@@ -41,6 +41,13 @@ class GaitSchedule:
                 raise ValueError(f"{foot} swing window ({start}, {end}) s must satisfy "
                                  f"0 ≤ start < end ≤ start + period ({self.period} s)")
 
+    def rest_start(self, lead: float) -> tuple[float, float]:
+        """The phases (fractions of the cycle) from which a robot at rest with both feet down
+        can start the clock: from 0 to `lead` s before the first swing begins ((0, 0) where
+        one begins within `lead` of 0)."""
+        first = min((start for start, _ in self.swing.values()), default=self.period)
+        return 0.0, max(0.0, first - lead) / self.period
+
     def window(self, foot: str) -> tuple[float, float] | None:
         """(start, length) of the foot's swing as fractions of the cycle, None if never."""
         if foot not in self.swing:

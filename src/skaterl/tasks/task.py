@@ -223,6 +223,18 @@ class Task:
         raise NotImplementedError
 
     @classmethod
+    def rest_start_phases(cls, config) -> tuple[float, float]:
+        """The clock phases eval and deploy-sim draw a ride's start from: the robot stands at
+        rest in the home pose, so the clock starts in the stance before the first swing, and
+        with a reference motion (faded in over its first `reference.RAMP_S`) that long before
+        it. Started later, it asks a still robot to unload the swing foot at once: s22's 2278
+        fell in 4 of the 5 deploy-sim starts 0.17 s before to 0.1 s after the lift-off and in
+        none of the other 27 (docs/reward_audit.md, "Where a ride starts")."""
+        from skaterl.tasks import reference
+        lead = reference.RAMP_S if config.get("reference", "none") != "none" else 0.0
+        return cls.gait_schedule(config).rest_start(lead)
+
+    @classmethod
     def reward_terms(cls) -> dict[str, RewardTerm]:
         """name → term, in the order they are summed."""
         return walking_reward_terms()
