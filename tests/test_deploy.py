@@ -328,14 +328,16 @@ def test_eval_and_deploy_sim_start_a_ride_where_a_robot_at_rest_can_follow_the_c
     # skate: the 0.75 s double support less the reference's 0.5 s fade-in; walk's right swing
     # starts the cycle, so its rides start at phase 0
     skate, walk = (tasks.task_class(t) for t in ("skate", "walk"))
-    assert skate.rest_start_phases(tasks.default_config("skate")) == pytest.approx((0.0, 0.25 / 1.75))
+    assert skate.rest_start_phases(tasks.default_config("skate")) == pytest.approx(
+        (0.0, 0.25 / 1.75))
     assert walk.rest_start_phases(tasks.default_config("walk")) == (0.0, 0.0)
     assert skate.gait_schedule(tasks.default_config("skate")).rest_start(0.9) == (0.0, 0.0)
     config = evaluate.eval_config(smoke_policy, 2.0, {})
     low, high = tasks.task_class(smoke_policy.meta["task"]).rest_start_phases(config)
     assert config.reset.random_phase and tuple(config.reset.phase_range) == (low, high) and high > 0
     env = tasks.make(smoke_policy.meta["task"], config)
-    phases = np.asarray(jax.vmap(env.reset)(jax.random.split(jax.random.PRNGKey(0), 16)).info["phase"])
+    keys = jax.random.split(jax.random.PRNGKey(0), 16)
+    phases = np.asarray(jax.vmap(env.reset)(keys).info["phase"])
     assert np.all((low <= phases) & (phases < high)) and np.ptp(phases) > 0.5 * (high - low)
     policy = sim2sim.load_any(exported)
     starts = [sim2sim.Runner(policy, seed=s).time_phase for s in range(8)]

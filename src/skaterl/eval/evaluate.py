@@ -3,7 +3,8 @@
 Worlds run the task's jitted step on a physics backend with the policy's deterministic action;
 each world keeps its speed for the whole episode (no resampling), starts at rest with its clock
 at a phase drawn where it can start from rest (`Task.rest_start_phases`: for skate, the first
-0.25 s of the double support) and counts until its first termination. Randomisation, noise and shoves are off unless a condition turns one on:
+0.25 s of the double support) and counts until its first termination. Randomisation, noise
+and shoves are off unless a condition turns one on:
 `friction` (ground μ), `grip` (grip-tape μ), `board_mass` and `truck_stiffness` (scales, as
 training's domain randomisation draws them), `stiff_trucks` (a factor on the trucks' stiffness
 and damping, as the training curriculum's stiff start), `shove` (m/s, every 5–10 s) and
