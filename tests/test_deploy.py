@@ -1,5 +1,6 @@
 """After training: policy extraction, ONNX parity, the JAX-free runner, eval, play, errors."""
 
+import dataclasses
 import json
 import shutil
 import os
@@ -124,27 +125,24 @@ def _parity_setup():
 
 def test_the_shipped_skater_stays_up_pushes_on_the_clock_and_rolls_the_board():
     """Four fixed-seed 8 s episodes a speed (the README's table has 64 of 20 s): the rider
-    stays up, its left foot follows the clock with about half of each swing in the air, and the
-    board rolls: at the command at 0.2 m/s; at 0.6 m/s still well short of it (0.32 m/s over 64
-    episodes, docs/skate-cpu/metrics.json)."""
+    stays up, its left foot follows the clock, in the air most of each swing and down about
+    once a cycle, and the board rolls at the commanded speed ± 0.15 m/s."""
     shipped = policy.load(None)
-    assert shipped.meta["provenance"]["run"] == "skate-r10"
+    assert shipped.meta["provenance"]["run"] == "skate-s25"
     rows = evaluate.evaluate(shipped, speeds=(0.2, 0.6), episodes=4, seconds=8.0)["rows"]
-    for row in rows.values():
+    for speed, row in rows.items():
         assert row["survival_rate"] == 1.0
-        assert row["clock_agreement"] >= 0.72 and row["air_time_per_swing_s"] >= 0.45
-        # the tapper it replaced touched down 3.5–5.2 times a cycle; this one 2.1–2.7
-        assert row["pushes_per_cycle"] <= 3.0
+        assert row["clock_agreement"] >= 0.8 and row["air_time_per_swing_s"] >= 0.7
+        assert 0.7 <= row["pushes_per_cycle"] <= 1.4
         assert row["right_foot_on_deck"] >= 0.98
-    assert abs(rows["0.20"]["mean_deck_speed_mps"] - 0.2) <= 0.15
-    assert rows["0.60"]["mean_deck_speed_mps"] >= 0.2
+        assert abs(row["mean_deck_speed_mps"] - float(speed)) <= 0.15
 
 
 def test_the_deck_starts_where_deck_foot_ahead_puts_the_right_foot_in_the_task_and_deploy_sim():
-    """Today's default stands the right foot's centre over the deck's centre; the shipped
-    policy's config predates the key and keeps the front bolts' 0.08 m, in the JAX task (as
-    eval builds it) and in deploy-sim's plain MuJoCo alike. The right-foot placement term
-    measures from where the ride starts the foot."""
+    """Today's default (and the shipped policy's) stands the right foot's centre over the
+    deck's centre; a policy whose config predates the key keeps the front bolts' 0.08 m, in the
+    JAX task (as eval builds it) and in deploy-sim's plain MuJoCo alike. The right-foot
+    placement term measures from where the ride starts the foot."""
     import mujoco
 
     from skaterl.specs import reemc
@@ -159,7 +157,9 @@ def test_the_deck_starts_where_deck_foot_ahead_puts_the_right_foot_in_the_task_a
         return float(sole[0] + reemc.FOOT_BOX_POS[2] - data.xpos[model.body(board.DECK_BODY).id][0])
 
     shipped = policy.load(None)
-    saved = task_config.with_defaults(shipped.meta["env_config"], tasks.default_config("skate"))
+    older = dataclasses.replace(shipped, meta={**shipped.meta, "env_config": {
+        k: v for k, v in shipped.meta["env_config"].items() if k != "deck_foot_ahead"}})
+    saved = task_config.with_defaults(older.meta["env_config"], tasks.default_config("skate"))
     for config, want in ((tasks.default_config("skate"), 0.0), (saved, 0.08)):
         config.reset.joint_noise = 0.0
         env = tasks.make("skate", config)
@@ -168,8 +168,9 @@ def test_the_deck_starts_where_deck_foot_ahead_puts_the_right_foot_in_the_task_a
         assert foot_ahead_of_deck(env.model, qpos) == pytest.approx(want, abs=1e-5)
         assert env.task.right_foot_placement[0] == pytest.approx(want - reemc.FOOT_BOX_POS[2],
                                                                  abs=1e-5)
-    runner = sim2sim.Runner(shipped, sim_dt=0.005)
-    assert foot_ahead_of_deck(runner.model, runner.data.qpos) == pytest.approx(0.08, abs=1e-6)
+    for pol, want in ((shipped, 0.0), (older, 0.08)):
+        runner = sim2sim.Runner(pol, sim_dt=0.005)
+        assert foot_ahead_of_deck(runner.model, runner.data.qpos) == pytest.approx(want, abs=1e-6)
 
 
 def test_deploy_runner_builds_the_tasks_observation_clock_and_metrics_over_5s():
