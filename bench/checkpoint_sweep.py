@@ -4,7 +4,7 @@ and seconds up per commanded speed (nominal physics, or the trucks of the curric
 start; the deterministic policy).
 
     python bench/checkpoint_sweep.py runs/skate-r7 [runs/skate-r6 ...] [--episodes 16]
-        [--stiff-trucks 4] [--average-from ITER ...]
+        [--stiff-trucks 4] [--condition shove=0.5 ...] [--average-from ITER ...]
 
 A run's deterministic policy can change a lot from one checkpoint to the next (r6's survival at
 0.4 m/s went 0.81 → 0.00 → 0.94 within 4M steps, docs/reward_audit.md, "r6 and r7"), so a run
@@ -24,10 +24,26 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from skaterl import EVAL_CONDITIONS
 from skaterl.deploy import policy as policies
 from skaterl.eval import evaluate
 from skaterl.tasks import metrics
 from skaterl.train import checkpoint as ckpt
+
+
+def _conditions(parser, pairs) -> dict:
+    """`NAME=VALUE` pairs as eval's conditions; an unknown name or a bad value is refused."""
+    conditions = {}
+    for pair in pairs:
+        name, _, value = pair.partition("=")
+        if name not in EVAL_CONDITIONS:
+            parser.error(f"--condition {pair!r}: unknown condition {name!r}; choose from "
+                         + ", ".join(EVAL_CONDITIONS))
+        try:
+            conditions[name] = float(value)
+        except ValueError:
+            parser.error(f"--condition {pair!r}: the value must be a number")
+    return conditions
 
 
 def main() -> None:
@@ -42,9 +58,14 @@ def main() -> None:
                              "from ITER on (one row per ITER; ckpt.read_average_policy)")
     parser.add_argument("--stiff-trucks", type=float, default=None,
                         help="× the trucks' stiffness and damping (skaterl eval --stiff-trucks)")
+    parser.add_argument("--condition", nargs="+", default=[], metavar="NAME=VALUE",
+                        help="eval conditions held, as skaterl eval's options: "
+                             + ", ".join(EVAL_CONDITIONS))
     args = parser.parse_args()
     template = policies.load(args.runs[0])       # the task config every checkpoint runs on
-    conditions = {} if args.stiff_trucks is None else {"stiff_trucks": args.stiff_trucks}
+    conditions = _conditions(parser, args.condition)
+    if args.stiff_trucks is not None:
+        conditions["stiff_trucks"] = args.stiff_trucks
     config = evaluate.eval_config(template, args.seconds, conditions)
     speeds = np.asarray(args.speeds, np.float32)
     n = len(speeds) * args.episodes

@@ -264,8 +264,11 @@ def test_eval_holds_a_share_of_the_policys_own_training_assist_on_the_real_truck
     import dataclasses
 
     shipped = policy.load(None)
+    meta = copy.deepcopy(shipped.meta)
+    meta["env_config"]["assist"].update(stiffness=0.0, damping=0.0)
+    plain = dataclasses.replace(shipped, meta=meta)
     with pytest.raises(ValueError, match="assist = 0.5: the policy trained without an assist"):
-        evaluate.run_batch(shipped, (0.4,), 1, 0.04, {"assist": 0.5})
+        evaluate.run_batch(plain, (0.4,), 1, 0.04, {"assist": 0.5})
     meta = copy.deepcopy(shipped.meta)
     meta["env_config"]["assist"] = {"stiffness": 1000.0, "damping": 300.0,
                                     "env_steps": [0, 6000000], "unaided": 0.9}

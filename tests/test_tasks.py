@@ -369,10 +369,13 @@ def test_the_servo_force_limits_are_the_configured_sources_in_training_and_deplo
     assert limits["leg_left_4"] == limits["leg_right_4"] == pytest.approx(284.0)
     assert limits["leg_left_3"] == pytest.approx(127.0)
     assert limits["leg_right_2"] == pytest.approx(76.0)
-    shipped = policy.load(None)                     # saved before the key: URDF v1's
-    assert "servo_force_limits" not in shipped.meta["env_config"]
-    runner = sim2sim.Runner(shipped, sim_dt=0.002)
-    assert runner.model.actuator_forcerange[runner._ctrl[9], 1] == pytest.approx(140.4)
+    shipped = policy.load(None)
+    assert shipped.meta["env_config"]["servo_force_limits"] == "urdf_v1"
+    older = dataclasses.replace(shipped, meta={**shipped.meta, "env_config": {   # saved before
+        k: v for k, v in shipped.meta["env_config"].items() if k != "servo_force_limits"}})
+    for pol in (shipped, older):                    # the key: URDF v1's
+        runner = sim2sim.Runner(pol, sim_dt=0.002)
+        assert runner.model.actuator_forcerange[runner._ctrl[9], 1] == pytest.approx(140.4)
     env_config = {**shipped.meta["env_config"], "servo_force_limits": "pal_mjlab"}
     runner = sim2sim.Runner(dataclasses.replace(shipped, meta={**shipped.meta,
                                                                "env_config": env_config}),

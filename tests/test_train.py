@@ -460,3 +460,84 @@ def test_a_privileged_critic_sees_the_hidden_state_and_a_run_resumed_with_it_kee
     path, arrays = _arrays(run)
     assert all(np.all(np.isfinite(a)) for a in arrays.values() if a.dtype.kind == "f")
     assert policy_lib.load(run).observation_size == n
+
+
+def test_a_staged_run_is_the_run_resumed_with_each_stages_overrides_where_it_begins(tmp_path):
+    """`run.stages`: from a stage's env steps on, its `env.` overrides hold, exactly as if the
+    run had been stopped there and resumed with them (here the critic turned privileged at
+    iteration 2 of 4); a policy read from the run folder has the task of its checkpoint."""
+    from skaterl.deploy import policy as policy_lib
+    staged = _smoke(tmp_path, "staged", **{"env.privileged_critic": False,
+                                           "run.stages": ("160 env.privileged_critic=True",)})
+    straight = train.train(staged, progress=False)
+    assert straight.finished and straight.iteration == 4
+    assert "stage from iteration 2: env.privileged_critic=True" in (
+        straight.run_dir / "train.log").read_text()
+    by_hand = train.train(_smoke(tmp_path, "by-hand", **{"env.privileged_critic": False}),
+                          progress=False, stop_after=2)
+    config = train.load_run_config(by_hand.run_dir)
+    train.apply_override(config, "env.privileged_critic=True")
+    train.train(config, run_dir=by_hand.run_dir, resume=True, progress=False)
+    (_, a), (_, b) = _arrays(straight.run_dir), _arrays(by_hand.run_dir)
+    assert a.keys() == b.keys()
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    assert policy_lib.load(straight.run_dir).meta["env_config"]["privileged_critic"]
+
+    # stopped inside the first stretch, it resumes into the stages as they fall
+    stopped = train.train(_smoke(tmp_path, "stopped", **{
+        "env.privileged_critic": False, "run.stages": ("160 env.privileged_critic=True",)}),
+        progress=False, stop_after=1)
+    assert stopped.iteration == 1 and not stopped.finished
+    assert not policy_lib.load(stopped.run_dir).meta["env_config"]["privileged_critic"]
+    resumed = train.train(train.load_run_config(stopped.run_dir), run_dir=stopped.run_dir,
+                          resume=True, progress=False)
+    assert resumed.finished
+    for key, value in _arrays(resumed.run_dir)[1].items():
+        np.testing.assert_array_equal(value, a[key], err_msg=key)
+
+
+@pytest.mark.parametrize("stages, message", [
+    (("160",), r"'160': must be 'ENV_STEPS key=value …'"),
+    (("x env.privileged_critic=True",), r"'x env.privileged_critic=True': must be"),
+    (("160 env.privileged_critic=True", "80 env.privileged_critic=False"),
+     r"above the stage before \(160\)"),
+    (("160 ppo.learning_rate=1e-4",), r"'ppo.learning_rate=1e-4' is not an env. key"),
+    (("160 env.no_such_key=1",), r"no key 'no_such_key' in env"),
+    (("160 env.privileged_critic=3",), r"expected a bool"),
+])
+def test_bad_stages_are_refused_by_name(stages, message):
+    from skaterl.train import config as train_config
+    config = train.make_config("skate", "smoke")
+    config.run.stages = stages
+    with pytest.raises(ValueError, match=message):
+        train_config.validate(config)
+
+
+def test_the_cpu_presets_skate_stages_are_the_shipped_policys_training():
+    """`skaterl train --task skate --preset cpu` trains the shipped skater's recipe: at each
+    stretch of `resume/skate-s25` (its config.until-* files) the staged config's task is the
+    one that run trained with, and it ends at the shipped iteration."""
+    from skaterl.deploy import policy as policy_lib
+    from skaterl.train import config as train_config
+    run = Path(__file__).resolve().parents[1] / "resume" / "skate-s25"
+    cpu = train.make_config("skate", "cpu")
+    per_iteration = 40_960
+    assert cpu.ppo.batch_size * cpu.ppo.num_minibatches * cpu.ppo.unroll_length == per_iteration
+    shipped = policy_lib.load(None).meta["provenance"]
+    assert cpu.ppo.num_timesteps == shipped["env_steps"] == shipped["iteration"] * per_iteration
+    stretches = sorted(run.glob("config.until-*.json"))
+    begin = 0
+    for path in [*stretches, run / "config.json"]:
+        saved = train_config.from_dict(json.loads(path.read_text()))
+        until = int(path.stem.split("-")[-1]) if path in stretches else shipped["iteration"]
+        for iteration in (begin, until - 1):
+            env = train_config.staged(cpu, iteration * per_iteration).env
+            assert env.to_dict() == saved.env.to_dict(), (path.name, iteration)
+        begin = until
+    # a run saved before the recipe (no stages, no hand) resumes as it was
+    before = json.loads(json.dumps(cpu.to_dict()))
+    del before["run"]["stages"], before["env"]["assist"], before["env"]["privileged_critic"]
+    old = train_config.from_dict(before)
+    assert old.run.stages == () and old.env.assist.stiffness == 0.0
+    assert not old.env.privileged_critic

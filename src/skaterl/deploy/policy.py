@@ -140,6 +140,7 @@ def from_run(run_dir: Path, average_from: int | None = None) -> Policy:
     a run keeps its last `run.keep_checkpoints`)."""
     from skaterl import tasks
     from skaterl.train import checkpoint as ckpt
+    from skaterl.train import config as train_config
     from skaterl.train.run import load_run_config
 
     run_dir = Path(run_dir)
@@ -158,6 +159,8 @@ def from_run(run_dir: Path, average_from: int | None = None) -> Policy:
     except ckpt.CheckpointError as e:
         raise PolicyError(str(e)) from None
     iterations = None if average_from is None else [int(p.name) for p in averaged]
+    # the task as the checkpoint was trained on it: the run's stages begun by then
+    config = train_config.staged(config, int(meta["iteration"]) * _steps_per_iteration(config))
     env = tasks.make(config.task, config.env, backend="cpu")
     source = (f"run {run_dir.name}: checkpoint {int(meta['iteration'])}" if iterations is None
               else f"run {run_dir.name}: the mean of {len(averaged)} checkpoints, "

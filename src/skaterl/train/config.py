@@ -55,12 +55,38 @@ def _run(**changes) -> dict:
            # 12 × 5 min: the last hour, for `--average-from` (3.9 MB each for the skate actor)
            "checkpoint_every_s": 300.0, "keep_checkpoints": 12,
            "eval_every": 10,                        # iterations (and at the end); 0 = never
-           "num_eval_envs": 128, "eval_length": 1000}
+           "num_eval_envs": 128, "eval_length": 1000,
+           # "ENV_STEPS key=value …": from that many env steps on, the run trains with those
+           # `env.` overrides on top of the ones before (`staged`); () = one config throughout
+           "stages": ()}
     run.update(changes)
     return run
 
 
-def make_config(task: str = "skate", preset: str = "cpu") -> ml_collections.ConfigDict:
+# The shipped skater's recipe (`resume/skate-s25`, iteration 2794; README, "The shipped
+# policy"), as the cpu preset's skate stages: each is a `--set` the run was resumed with, at the
+# env steps where it was (40,960 a cpu iteration). It starts with training's hand on the CoM
+# (`env.assist`, whole to 6M steps and faded out by 26M) and a critic on the observation alone;
+# docs/reward_audit.md: "A hand on the rider" (s15–s19), "A critic that sees the deck"
+# (s20–s22), "Faster commands" (s23–s25).
+SKATE_CPU_ENV = {"assist.stiffness": 1000.0, "assist.damping": 300.0,
+                 "assist.env_steps": (6_000_000, 26_000_000), "privileged_critic": False}
+SKATE_CPU_STAGES = (
+    "15278080 env.assist.adapt=0.05",                        # s16: each world's own hand
+    "46899200 env.assist.unaided=0.3 env.command.curriculum.adapt=0.05",   # s19
+    "63078400 env.assist.unaided=1.0",                       # s21: every episode without it
+    "66068480 env.privileged_critic=True",                   # s22
+    "93470720 env.command.curriculum.start=0.7",             # s23: commands up to ≥ 0.7 m/s
+    "100147200 env.command.curriculum.adapt=0.0",            # s25: the whole 0.15–1.05 m/s
+)
+SKATE_CPU_STEPS = 114_442_240                                # s25's 2794
+
+
+def make_config(task: str = "skate", preset: str = "cpu",
+                recipe: bool = True) -> ml_collections.ConfigDict:
+    """A preset's config; for skate on `cpu`, with the shipped skater's recipe (its starting
+    task, `SKATE_CPU_ENV`, and `run.stages`) unless `recipe` is False: the base a saved
+    config is read onto (`from_dict`), so that a run saved before the recipe keeps its own."""
     if preset not in PRESETS:
         raise ValueError(f"unknown preset {preset!r}; choose one of {', '.join(PRESETS)}")
     env = tasks.default_config(task)
@@ -82,6 +108,10 @@ def make_config(task: str = "skate", preset: str = "cpu") -> ml_collections.Conf
                    discounting=discounting, entropy_cost_end=2.5e-3,
                    entropy_decay_env_steps=(20_000_000, 34_000_000))
         run = _run(eval_every=20, num_eval_envs=32, eval_length=500)
+        if task == "skate" and recipe:
+            for dotted, value in SKATE_CPU_ENV.items():
+                task_config.set_dotted(env, dotted, value)
+            ppo["num_timesteps"], run["stages"] = SKATE_CPU_STEPS, SKATE_CPU_STAGES
     else:                      # a minute: tests and a first look
         backend = "cpu"
         ppo = _ppo(num_timesteps=320, num_envs=8, unroll_length=5, batch_size=8,
@@ -125,12 +155,49 @@ def validate(config) -> None:
     if not (isinstance(keep, int) and keep >= 1):
         raise ValueError(f"run.keep_checkpoints = {keep!r}: must be a whole number ≥ 1 (the "
                          "newest checkpoints a run folder keeps)")
+    parse_stages(config)
     d = config.distributed
     if not 0 <= d.process_id < d.num_processes:
         raise ValueError(f"distributed.process_id = {d.process_id} must be in "
                          f"[0, num_processes = {d.num_processes})")
     if d.num_processes > 1 and not d.coordinator:
         raise ValueError("distributed.coordinator (host:port) is needed with num_processes > 1")
+
+
+def parse_stages(config) -> list[tuple[int, list[str]]]:
+    """`run.stages` as (env steps, overrides), each checked against the config as it stands
+    when the stage begins: env steps > 0 and rising, `env.` keys only, values of their types."""
+    stages, last = [], 0
+    staged_config = ml_collections.ConfigDict(config.to_dict())
+    for text in config.run.stages:
+        start, *assignments = str(text).split()
+        if not (start.isdigit() and int(start) > last and assignments):
+            raise ValueError(f"run.stages entry {text!r}: must be 'ENV_STEPS key=value …', "
+                             f"env steps a whole number above the stage before ({last})")
+        for assignment in assignments:
+            if not assignment.startswith("env."):
+                raise ValueError(f"run.stages entry {text!r}: {assignment!r} is not an env. "
+                                 "key; a stage changes the task, not PPO or the run")
+            apply_override(staged_config, assignment)
+        last = int(start)
+        stages.append((last, assignments))
+    return stages
+
+
+def staged(config, env_steps: int) -> ml_collections.ConfigDict:
+    """The config a run trains with from `env_steps` on: its `run.stages` begun by then
+    applied, in order."""
+    config = ml_collections.ConfigDict(config.to_dict())
+    for start, assignments in parse_stages(config):
+        if start <= env_steps:
+            for assignment in assignments:
+                apply_override(config, assignment)
+    return config
+
+
+def stage_iterations(config, steps_per_iteration: int) -> list[int]:
+    """The iterations at which a stage begins: the first whose env steps reach its own."""
+    return [-(-start // steps_per_iteration) for start, _ in parse_stages(config)]
 
 
 def _parse(text: str):
@@ -177,7 +244,7 @@ def apply_override(config: ml_collections.ConfigDict, assignment: str) -> None:
 
 def from_dict(saved: dict) -> ml_collections.ConfigDict:
     """A config read back from JSON, with the presets' types (tuples, floats) restored."""
-    config = make_config(saved["task"], saved["preset"])
+    config = make_config(saved["task"], saved["preset"], recipe=False)
 
     def merge(node, values, prefix):
         for key, value in values.items():

@@ -9,6 +9,7 @@ decisions are agreed across processes.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import signal
 import time
@@ -91,13 +92,14 @@ class Checkpoints:
 
 def loop(algo, carry, iteration: int, iterations: int, checkpoints: Checkpoints,
          progress_fn: Callable[[int, dict, object, float], None],
-         stop_after: int | None = None):
+         stop_after: int | None = None, stop: StopRequest | None = None):
     """PPO iterations from `iteration` up to `iterations`; returns (carry, iteration).
 
     `progress_fn(iteration, metrics, carry, seconds)` follows every iteration (`seconds`: its
-    own time); `stop_after` ends the call after that many iterations, as Ctrl-C would."""
+    own time); `stop_after` ends the call after that many iterations, as Ctrl-C would; `stop`,
+    a caller's `StopRequest` already entered (one for several calls), else one of its own."""
     start = iteration
-    with StopRequest() as stop:
+    with contextlib.nullcontext(stop) if stop is not None else StopRequest() as stop:
         while iteration < iterations:
             started = time.monotonic()
             carry_next, metrics = algo.iteration(carry)

@@ -21,6 +21,7 @@ import dataclasses
 import datetime
 import importlib.metadata
 import json
+import logging
 import os
 import subprocess
 from pathlib import Path
@@ -100,8 +101,11 @@ def _record_config_change(run_dir: Path, config, iteration: int):
 
 def train(config, run_dir: Path | None = None, resume: bool = False, progress: bool = True,
           stop_after: int | None = None) -> RunResult:
-    """Trains (or, with `resume`, continues) a run: the run folder, the environment and PPO,
-    the checkpoint to continue from, then `loop.loop` with a `progress.Progress` hook.
+    """Trains (or, with `resume`, continues) a run: the run folder, then one segment per
+    `run.stages` entry, each with its environment, PPO and `loop.loop` (`_segment`). A stage
+    begins as a resume with its overrides would: the checkpoint at its first iteration,
+    read back into the new segment's networks (a critic that reads more inputs widens,
+    `checkpoint.load`), so a staged run is the run stopped and resumed with `--set` there.
 
     `stop_after` ends this call after that many iterations, as Ctrl-C would (tests)."""
     train_config.validate(config)
@@ -110,37 +114,71 @@ def train(config, run_dir: Path | None = None, resume: bool = False, progress: b
         jax.distributed.initialize(d.coordinator, d.num_processes, d.process_id)
     lead = jax.process_index() == 0
     run_dir = _run_dir(config, run_dir, resume, lead)
+    if resume and lead:
+        found = ckpt.latest(run_dir / "checkpoints")
+        if found is not None:
+            _record_config_change(run_dir, config, int(ckpt.read_meta(found)["iteration"]))
 
     layout = ppo_lib.Layout.of(config.ppo, jax.device_count(), jax.local_device_count())
-    env = tasks.make(config.task, config.env, backend=config.backend,
-                     curriculum_worlds=config.ppo.num_envs,
-                     **sim.batch_options(config.backend, config.ppo.num_envs // layout.num_devices))
-    algo = ppo_lib.PPO(env, config.ppo, layout)
+    starts = [b for b in train_config.stage_iterations(config, layout.steps_per_iteration)
+              if b < layout.iterations]
+    left = stop_after
+    with loop_lib.StopRequest() as stop:
+        while True:
+            start, iteration, more = _segment(config, run_dir, layout, resume, progress, starts,
+                                              left, stop, lead)
+            resume = True                 # the next segment reads this one's last checkpoint
+            left = None if left is None else left - (iteration - start)
+            if not more:
+                return RunResult(run_dir, iteration, iteration >= layout.iterations)
+
+
+def _segment(config, run_dir: Path, layout, resume: bool, progress: bool, starts: list[int],
+             stop_after: int | None, stop, lead: bool) -> tuple[int, int, bool]:
+    """Trains from the run's newest checkpoint (or from scratch) to the next stage's start or
+    the run's end, on the config of that stretch (`train_config.staged`). Returns the first
+    and last iteration, and whether the next stage is to follow (not stopped, not the end)."""
     key = jax.random.PRNGKey(config.seed)
+    found = ckpt.latest(run_dir / "checkpoints") if resume else None
+    if resume and found is None:
+        raise ckpt.CheckpointError(f"nothing to resume in {run_dir}: no checkpoint yet")
+    at = int(ckpt.read_meta(found)["iteration"]) if found is not None else 0
+    end = min([b for b in starts if b > at] + [layout.iterations])
+    stage = train_config.staged(config, at * layout.steps_per_iteration)
+    env = tasks.make(stage.task, stage.env, backend=stage.backend,
+                     curriculum_worlds=stage.ppo.num_envs,
+                     **sim.batch_options(stage.backend, stage.ppo.num_envs // layout.num_devices))
+    algo = ppo_lib.PPO(env, stage.ppo, layout)
     carry = algo.init(key, jax.process_index())
-    meta = {"task": config.task, "observation_size": env.observation_size,
-            "action_size": env.action_size, "num_envs": config.ppo.num_envs,
-            "backend": config.backend, "num_devices": layout.num_devices}
-    iteration = 0
-    if resume:
-        carry, iteration = _resume(run_dir, algo, carry, meta)
-        if lead:
-            _record_config_change(run_dir, config, iteration)
+    meta = {"task": stage.task, "observation_size": env.observation_size,
+            "action_size": env.action_size, "num_envs": stage.ppo.num_envs,
+            "backend": stage.backend, "num_devices": layout.num_devices}
+    if found is not None:
+        carry, at = _resume(found, algo, carry, meta)
 
     hook = progress_lib.Progress(
-        run_dir, lead, iteration, layout.iterations, layout.steps_per_iteration,
-        config.run.eval_every, _evaluator(config, algo.networks, jax.random.fold_in(key, 1)),
-        tasks.task_class(config.task).key_metrics, bar=progress)
+        run_dir, lead, at, layout.iterations, layout.steps_per_iteration,
+        stage.run.eval_every, _evaluator(stage, algo.networks, jax.random.fold_in(key, 1)),
+        tasks.task_class(stage.task).key_metrics, bar=progress)
+    if at in starts and lead:         # in train.log: the hook's file is open now
+        begun = [" ".join(a) for s, a in train_config.parse_stages(config)
+                 if -(-s // layout.steps_per_iteration) == at]
+        logging.getLogger("skaterl.train").info("stage from iteration %d: %s", at,
+                                                "; ".join(begun))
     checkpoints = loop_lib.Checkpoints(run_dir / "checkpoints",
                                        {**meta, "num_processes": jax.process_count()},
-                                       config.run.checkpoint_every_s, config.run.keep_checkpoints)
+                                       stage.run.checkpoint_every_s, stage.run.keep_checkpoints)
     try:
-        carry, iteration = loop_lib.loop(algo, carry, iteration, layout.iterations, checkpoints,
-                                         hook, stop_after)
-        hook.end(iteration, carry)
+        carry, iteration = loop_lib.loop(algo, carry, at, end, checkpoints, hook, stop_after,
+                                         stop)
+        stopped, = loop_lib.agree(stop.requested or (stop_after is not None
+                                                     and iteration - at >= stop_after))
+        more = iteration == end < layout.iterations and not stopped
+        if not more:
+            hook.end(iteration, carry)
     finally:
         hook.close()
-    return RunResult(run_dir, iteration, iteration >= layout.iterations)
+    return at, iteration, more
 
 
 def _run_dir(config, run_dir: Path | None, resume: bool, lead: bool) -> Path:
@@ -160,11 +198,8 @@ def _run_dir(config, run_dir: Path | None, resume: bool, lead: bool) -> Path:
     return run_dir
 
 
-def _resume(run_dir: Path, algo, carry, meta: dict):
-    """The carry and iteration of the run's newest complete checkpoint, placed on the devices."""
-    found = ckpt.latest(run_dir / "checkpoints")
-    if found is None:
-        raise ckpt.CheckpointError(f"nothing to resume in {run_dir}: no checkpoint yet")
+def _resume(found: Path, algo, carry, meta: dict):
+    """The carry and iteration of checkpoint `found`, placed on the devices."""
     carry, saved = ckpt.load(found, loop_lib.local(carry), expect=meta,
                              process_index=jax.process_index())
     return algo.place(carry), saved["iteration"]
