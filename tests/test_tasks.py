@@ -127,6 +127,25 @@ def test_the_placement_is_where_home_puts_the_right_sole_and_its_cost_is_squared
     assert float(R.right_foot_off_placement(jnp.asarray(placed), jnp.asarray(placed))) == 0.0
 
 
+def test_the_placement_kernel_pays_the_sole_at_its_place_and_is_steepest_a_few_cm_out(skate):
+    """`right_foot_placement_tracking`: 1 at the placement, e⁻¹ 3 cm out (σ 0.0009 m²), its
+    loss per mm of creep largest near σ^½/√2 ≈ 2 cm, where the squared distance is still
+    nearly flat; off by default, and a saved config from before it does not score it."""
+    env, _, _ = skate
+    placed = jnp.asarray(env.task.right_foot_placement)
+    sigma = env.config.reward.right_foot_placement_sigma
+    kernel = lambda d: float(R.right_foot_placement_tracking(   # noqa: E731
+        placed + jnp.array([0.0, d]), placed, sigma))
+    assert kernel(0.0) == pytest.approx(1.0) and kernel(0.03) == pytest.approx(np.exp(-1.0))
+    slopes = {d: (kernel(d) - kernel(d + 0.001)) / 0.001 for d in (0.0, 0.01, 0.02, 0.04)}
+    assert slopes[0.02] > slopes[0.01] > slopes[0.0] and slopes[0.02] > slopes[0.04]
+    assert env.config.reward.scales.right_foot_placement_tracking == 0.0
+    saved = tasks.default_config("skate").to_dict()
+    del saved["reward"]["scales"]["right_foot_placement_tracking"]
+    assert task_config.predated(saved, tasks.default_config("skate").to_dict())[
+        "reward.scales.right_foot_placement_tracking"] == 0.0
+
+
 def test_a_shove_sideways_knocks_the_skater_over_and_ends_the_episode(skate):
     env, reset, step = skate
     shove = lambda s: s.replace(pipeline_state=env.physics.add_qvel(   # noqa: E731

@@ -305,6 +305,8 @@ PREDATED = {
     "reward.left_swing_speed_touching": "over_deck",   # before: as while the foot is up
     "deck_foot_ahead": 0.08,         # before: the right foot over the front bolts
     "privileged_critic": False,      # before: the critic reads the policy's observation
+    "reward.scales.right_foot_placement_tracking": 0.0,   # before the term: not scored
+    "reward.right_foot_placement_sigma": 0.0009,   # its kernel's width (unused at scale 0)
 }
 
 

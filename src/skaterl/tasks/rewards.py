@@ -153,6 +153,13 @@ def right_foot_off_placement(sole_in_deck_xy, placement_xy):
     return jnp.sum(jnp.square(sole_in_deck_xy - placement_xy))
 
 
+def right_foot_placement_tracking(sole_in_deck_xy, placement_xy, sigma):
+    """exp(−‖p_right − p_placed‖² / σ), σ in m²: the right sole kept where the ride started it
+    over the deck. Unlike the squared distance (`right_foot_off_placement`, flat at 0), the
+    kernel is steepest a few cm out, where a slow creep begins."""
+    return jnp.exp(-jnp.sum(jnp.square(sole_in_deck_xy - placement_xy)) / sigma)
+
+
 def right_foot_rotation_on_deck(deck_angvel_xy, right_foot_angvel_xy):
     """‖ω_deck,xy − ω_right,xy‖², (rad/s)²; skateboarding r5."""
     return jnp.sum(jnp.square(deck_angvel_xy - right_foot_angvel_xy))

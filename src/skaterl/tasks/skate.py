@@ -65,6 +65,16 @@ def _skate_terms() -> dict[str, RewardTerm]:
             frames.in_deck_frame(s.readings.sole_pos[1], s.readings.task["deck_pos"],
                                  s.readings.task["deck_quat"])[:2],
             frames._jnp().asarray(s.task.right_foot_placement))),
+        # (choice) The same creep in shipped 2794: ~4 mm a cycle, so it rides the 20 s of a
+        # training episode and falls after 22–30 s at 0.2 m/s with the sole ~0.1 m out (40 s
+        # rides: 0 / 0 / 62 / 12 % survive at 0.2…0.8 m/s). The kernel pays the place itself,
+        # steepest at σ^½/√2 ≈ 2 cm out; off by default (docs/reward_audit.md, "Longer rides").
+        "right_foot_placement_tracking": RewardTerm(R.right_foot_placement_tracking, 0.0,
+                                                    lambda s: (
+            frames.in_deck_frame(s.readings.sole_pos[1], s.readings.task["deck_pos"],
+                                 s.readings.task["deck_quat"])[:2],
+            frames._jnp().asarray(s.task.right_foot_placement),
+            s.reward.right_foot_placement_sigma)),
         # (choice) r5's falls from 0.6 m/s up ended a slow lean: over ~10 s the deck's roll
         # crept from +0.4° to +2–5° (2 s means), the board turned 5–8° right and the rider
         # went over the deck side, a fall no term saw until its last 2 s. At −100 (3° costs
@@ -263,6 +273,8 @@ class Skate(Task):
         config.reward.right_foot_speed_cap = 1.0   # (m/s)², the top command squared
         config.reward.pelvis_beside_sigma = 0.01   # m² (choice): 10 cm from where the push
         # stands the pelvis pays e⁻¹ of `pelvis_beside_tracking`, r28's 15 cm still a tenth
+        config.reward.right_foot_placement_sigma = 0.0009   # m² (choice): 3 cm from where the
+        # ride started the right sole pays e⁻¹ of `right_foot_placement_tracking`, 1 cm 0.89
         config.reward.com_over_deck_sigma = 0.0025   # m² (choice): 5 cm off the deck's centre
         # line pays e⁻¹ of `com_over_deck`, 2 cm 0.85, r36's 9 cm 0.04
         config.reward.com_over_deck_lead = 0.0   # s before the left foot's swing in which
@@ -385,6 +397,9 @@ class Skate(Task):
         if not c.reward.pelvis_beside_sigma > 0:
             task_config.fail("reward.pelvis_beside_sigma", c.reward.pelvis_beside_sigma,
                              "must be > 0 m²")
+        if not c.reward.right_foot_placement_sigma > 0:
+            task_config.fail("reward.right_foot_placement_sigma",
+                             c.reward.right_foot_placement_sigma, "must be > 0 m²")
         if not c.reward.com_over_deck_sigma > 0:
             task_config.fail("reward.com_over_deck_sigma", c.reward.com_over_deck_sigma,
                              "must be > 0 m²")
