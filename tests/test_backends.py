@@ -214,6 +214,22 @@ def test_a_diverged_world_is_flagged_and_does_not_poison_the_batch(name, model, 
     np.testing.assert_allclose(healthy[0], healthy[1], atol=1e-6)   # same start, same result
 
 
+def test_a_wheel_turned_past_the_state_bound_is_not_diverged_a_joint_flung_there_is(model):
+    """The wheels' spin hinges are unlimited: 1000 rad is 27 m rolled, a long ride, not a
+    blow-up; every other qpos entry stays held to MAX_STATE, and non-finite is always out."""
+    from skaterl.sim import base
+    backend = sim.make_backend("cpu", model, N_SUBSTEPS)
+    bounded = backend.bounded_qpos
+    wheels = [model.joint(f"{w}_wheel_spin").qposadr[0] for w in board.WHEELS]
+    assert not bounded[wheels].any() and bounded.sum() == model.nq - len(wheels)
+    qpos, qvel = jnp.asarray(model.key("home").qpos), jnp.zeros(model.nv)
+    rolled = qpos.at[jnp.asarray(wheels)].set(40.0 / board.DEFAULT.wheel_radius)   # 40 m
+    assert not bool(base.is_diverged(rolled, qvel, bounded))
+    assert bool(base.is_diverged(rolled, qvel))                  # without the mask it was
+    assert bool(base.is_diverged(qpos.at[0].set(2 * base.MAX_STATE), qvel, bounded))
+    assert bool(base.is_diverged(rolled.at[wheels[0]].set(jnp.inf), qvel, bounded))
+
+
 def test_cpu_backend_runs_inside_jit_vmap_and_scan_with_per_world_models(model):
     worlds = [model, _with_deck_mass(model, 3.0), _with_deck_mass(model, 6.0)]
     backend = sim.make_backend("cpu", model, N_SUBSTEPS, world_models=worlds)

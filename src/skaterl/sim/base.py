@@ -17,6 +17,7 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 import mujoco
+import numpy as np
 from flax import struct
 
 RANDOMISABLE_FIELDS = ("geom_friction", "body_mass", "body_inertia", "jnt_stiffness",
@@ -44,12 +45,27 @@ class SimState:
 
 
 # No body or joint here moves 1 km or 1000 m/s (rad/s) in an episode; a world beyond that has
-# blown up without reaching inf (a stiff spring launching the board) and is reset as one.
+# blown up without reaching inf (a stiff spring launching the board) and is reset as one. A
+# wheel's spin is the exception: an unlimited hinge turns on as long as it rolls (a 27 mm wheel
+# passes 1000 rad after ~24 m, which once reset every ride at 1 m/s after ~25 s).
 MAX_STATE = 1e3
 
 
-def is_diverged(qpos: jax.Array, qvel: jax.Array) -> jax.Array:
-    return ~(jnp.all(jnp.abs(qpos) < MAX_STATE) & jnp.all(jnp.abs(qvel) < MAX_STATE))
+def bounded_qpos(model: mujoco.MjModel) -> np.ndarray:
+    """(nq,) bool: the qpos entries held to MAX_STATE, all but unlimited hinges' angles."""
+    bounded = np.ones(model.nq, bool)
+    for j in range(model.njnt):
+        if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE and not model.jnt_limited[j]:
+            bounded[model.jnt_qposadr[j]] = False
+    return bounded
+
+
+def is_diverged(qpos: jax.Array, qvel: jax.Array, bounded=True) -> jax.Array:
+    """Whether a state is not finite, or beyond MAX_STATE where `bounded` (a qpos mask)."""
+    finite = jnp.all(jnp.isfinite(qpos)) & jnp.all(jnp.isfinite(qvel))
+    within = (jnp.all(jnp.where(bounded, jnp.abs(qpos) < MAX_STATE, True))
+              & jnp.all(jnp.abs(qvel) < MAX_STATE))
+    return ~(finite & within)
 
 
 class Backend(abc.ABC):
@@ -62,6 +78,7 @@ class Backend(abc.ABC):
             raise ValueError(f"n_substeps must be a positive integer, got {n_substeps!r}")
         self.model = model
         self.n_substeps = n_substeps
+        self.bounded_qpos = bounded_qpos(model)
 
     @property
     def dt(self) -> float:

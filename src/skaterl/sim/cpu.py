@@ -165,7 +165,7 @@ class CpuBackend(Backend):
         measurements = Measurements(qpos=qpos, qvel=qvel, sensordata=sensordata,
                                     time=state64[self._time])
         return SimState(physics=(hi, lo), measurements=measurements,
-                        diverged=is_diverged(qpos, qvel))
+                        diverged=is_diverged(qpos, qvel, self.bounded_qpos))
 
     def _split_params(self, params):
         params = self.check_params(params)

@@ -30,7 +30,7 @@ class MjxBackend(Backend):
         measurements = Measurements(qpos=data.qpos, qvel=data.qvel, sensordata=data.sensordata,
                                     time=data.time)
         return SimState(physics=data, measurements=measurements,
-                        diverged=is_diverged(data.qpos, data.qvel))
+                        diverged=is_diverged(data.qpos, data.qvel, self.bounded_qpos))
 
     def _model(self, params) -> mjx.Model:
         params = self.check_params(params)
