@@ -128,7 +128,7 @@ def test_the_shipped_skater_stays_up_pushes_on_the_clock_and_rolls_the_board():
     stays up, its left foot follows the clock, in the air most of each swing and down about
     once a cycle, and the board rolls at the commanded speed ± 0.15 m/s."""
     shipped = policy.load(None)
-    assert shipped.meta["provenance"]["run"] == "skate-s25"
+    assert shipped.meta["provenance"]["run"] == "skate-s27"
     rows = evaluate.evaluate(shipped, speeds=(0.2, 0.6), episodes=4, seconds=8.0)["rows"]
     for speed, row in rows.items():
         assert row["survival_rate"] == 1.0

@@ -516,15 +516,15 @@ def test_bad_stages_are_refused_by_name(stages, message):
 
 def test_the_cpu_presets_skate_stages_are_the_shipped_policys_training():
     """`skaterl train --task skate --preset cpu` trains the shipped skater's recipe: at each
-    stretch of `resume/skate-s25` (its config.until-* files) the staged config's task is the
-    one that run trained with, and it ends at the shipped iteration."""
+    stretch of the shipped policy's run in `resume/` (its config.until-* files) the staged
+    config's task is the one that run trained with, and it ends at the shipped iteration."""
     from skaterl.deploy import policy as policy_lib
     from skaterl.train import config as train_config
-    run = Path(__file__).resolve().parents[1] / "resume" / "skate-s25"
+    shipped = policy_lib.load(None).meta["provenance"]
+    run = Path(__file__).resolve().parents[1] / "resume" / shipped["run"]
     cpu = train.make_config("skate", "cpu")
     per_iteration = 40_960
     assert cpu.ppo.batch_size * cpu.ppo.num_minibatches * cpu.ppo.unroll_length == per_iteration
-    shipped = policy_lib.load(None).meta["provenance"]
     assert cpu.ppo.num_timesteps == shipped["env_steps"] == shipped["iteration"] * per_iteration
     stretches = sorted(run.glob("config.until-*.json"))
     begin = 0

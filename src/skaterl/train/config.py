@@ -63,7 +63,7 @@ def _run(**changes) -> dict:
     return run
 
 
-# The shipped skater's recipe (`resume/skate-s25`, iteration 2794; README, "The shipped
+# The shipped skater's recipe (`resume/skate-s27`, iteration 3037; README, "The shipped
 # policy"), as the cpu preset's skate stages: each is a `--set` the run was resumed with, at the
 # env steps where it was (40,960 a cpu iteration). It starts with training's hand on the CoM
 # (`env.assist`, whole to 6M steps and faded out by 26M) and a critic on the observation alone;
@@ -78,8 +78,10 @@ SKATE_CPU_STAGES = (
     "66068480 env.privileged_critic=True",                   # s22
     "93470720 env.command.curriculum.start=0.7",             # s23: commands up to ≥ 0.7 m/s
     "100147200 env.command.curriculum.adapt=0.0",            # s25: the whole 0.15–1.05 m/s
+    # s27: 40 s episodes and the right sole's place paid (docs/reward_audit.md, "Longer rides")
+    "114442240 env.episode_length=2000 env.reward.scales.right_foot_placement_tracking=1.0",
 )
-SKATE_CPU_STEPS = 114_442_240                                # s25's 2794
+SKATE_CPU_STEPS = 124_395_520                                # s27's 3037
 
 
 def make_config(task: str = "skate", preset: str = "cpu",
