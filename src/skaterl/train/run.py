@@ -161,8 +161,9 @@ def _segment(config, run_dir: Path, layout, resume: bool, progress: bool, starts
         stage.run.eval_every, _evaluator(stage, algo.networks, jax.random.fold_in(key, 1)),
         tasks.task_class(stage.task).key_metrics, bar=progress)
     if at in starts and lead:         # in train.log: the hook's file is open now
-        begun = [" ".join(a) for s, a in train_config.parse_stages(config)
-                 if -(-s // layout.steps_per_iteration) == at]
+        begun = [" ".join(a) for b, (_, a) in zip(
+            train_config.stage_iterations(config, layout.steps_per_iteration),
+            train_config.parse_stages(config)) if b == at]
         logging.getLogger("skaterl.train").info("stage from iteration %d: %s", at,
                                                 "; ".join(begun))
     checkpoints = loop_lib.Checkpoints(run_dir / "checkpoints",
