@@ -292,7 +292,9 @@ def test_a_diverged_world_ends_with_zero_reward_and_leaves_the_batch_untouched(w
     a, b = vstep(clean, actions), vstep(poisoned, actions)
     assert np.asarray(b.done).tolist() == [0.0, 1.0, 0.0]
     assert float(b.reward[1]) == 0.0 and float(b.metrics["diverged"][1]) == 1.0
-    assert all(float(v[1]) == 0.0 for k, v in b.metrics.items() if k != "diverged")
+    assert float(b.metrics["terminated"][1]) == 1.0       # eval's records count it as ended
+    assert all(float(v[1]) == 0.0 for k, v in b.metrics.items()
+               if k not in ("diverged", "terminated"))
     assert np.all(np.isfinite(b.obs)) and np.all(np.isfinite(b.reward))
     np.testing.assert_array_equal(a.obs[0], b.obs[0])
     np.testing.assert_array_equal(a.obs[2], b.obs[2])

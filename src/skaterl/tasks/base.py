@@ -448,8 +448,8 @@ class LeggedTask(Env):
                        **rule_metrics,
                        **self.task.step_metrics(readings, info, in_contact, swing, jnp))
         # A diverged world's readings are garbage (not only NaN): its metrics read 0, but for
-        # `diverged` itself.
-        metrics = {k: jnp.where(diverged & (k != "diverged"), 0.0,
+        # `diverged` itself and `terminated` (its episode ended: eval counts it as a fall).
+        metrics = {k: jnp.where(diverged & (k not in ("diverged", "terminated")), 0.0,
                                 jnp.nan_to_num(jnp.asarray(v, jnp.float32)))
                    for k, v in metrics.items()}
 
