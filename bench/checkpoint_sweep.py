@@ -23,27 +23,12 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 import numpy as np
+import rollouts
 
-from skaterl import EVAL_CONDITIONS
 from skaterl.deploy import policy as policies
 from skaterl.eval import evaluate
 from skaterl.tasks import metrics
 from skaterl.train import checkpoint as ckpt
-
-
-def _conditions(parser, pairs) -> dict:
-    """`NAME=VALUE` pairs as eval's conditions; an unknown name or a bad value is refused."""
-    conditions = {}
-    for pair in pairs:
-        name, _, value = pair.partition("=")
-        if name not in EVAL_CONDITIONS:
-            parser.error(f"--condition {pair!r}: unknown condition {name!r}; choose from "
-                         + ", ".join(EVAL_CONDITIONS))
-        try:
-            conditions[name] = float(value)
-        except ValueError:
-            parser.error(f"--condition {pair!r}: the value must be a number")
-    return conditions
 
 
 def main() -> None:
@@ -58,12 +43,10 @@ def main() -> None:
                              "from ITER on (one row per ITER; ckpt.read_average_policy)")
     parser.add_argument("--stiff-trucks", type=float, default=None,
                         help="× the trucks' stiffness and damping (skaterl eval --stiff-trucks)")
-    parser.add_argument("--condition", nargs="+", default=[], metavar="NAME=VALUE",
-                        help="eval conditions held, as skaterl eval's options: "
-                             + ", ".join(EVAL_CONDITIONS))
+    rollouts.add_condition_option(parser)
     args = parser.parse_args()
     template = policies.load(args.runs[0])       # the task config every checkpoint runs on
-    conditions = _conditions(parser, args.condition)
+    conditions = rollouts.conditions(parser, args.condition)
     if args.stiff_trucks is not None:
         conditions["stiff_trucks"] = args.stiff_trucks
     config = evaluate.eval_config(template, args.seconds, conditions)

@@ -4,6 +4,7 @@ deck's roll, the left foot against the clock, and the deck foot's knee and hip-r
 against their limits.
 
     python bench/fall_trace.py RUN_OR_POLICY [--speed 0.4] [--episodes 8] [--seed 7]
+        [--condition shove=0.5 ...]
 
 Columns: t (s), swing (1: the clock's swing), left (1: the left foot on the ground), lat (m of
 the pelvis left of the deck's centre line), com (m of the CoM left of it, across the deck's
@@ -33,16 +34,19 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=20.0)
     parser.add_argument("--before", type=float, default=0.6, help="s before the fall")
     parser.add_argument("--seed", type=int, default=7)
+    rollouts.add_condition_option(parser)
     args = parser.parse_args()
+    held = rollouts.conditions(parser, args.condition)
     pol = policies.load(args.source)
     env, rec, _, torque = rollouts.rollout(pol, args.speed, args.episodes, args.seconds,
-                                           args.seed, JOINTS)
+                                           args.seed, JOINTS, held)
     n = args.episodes
     limit = [rollouts.torque_limit(env.model, j) for j in JOINTS]
     alive, _ = metrics.alive_mask(rec["terminated"])
     dt = env.dt
     every = max(1, int(round(0.1 / dt)))
-    print(f"{args.source}: {args.speed:.2f} m/s, {n} episodes of {args.seconds:.0f} s, "
+    print(f"{args.source}: {args.speed:.2f} m/s, {n} episodes of {args.seconds:.0f} s"
+          + "".join(f", {k} {v:g}" for k, v in held.items()) + ", "
           f"knee limit {limit[0]:.0f} N·m, hip roll {limit[1]:.0f} N·m")
     for w in range(n):
         up = int(alive[w].sum())

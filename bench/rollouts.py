@@ -7,18 +7,44 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from skaterl import EVAL_CONDITIONS
 from skaterl.eval import evaluate
+
+
+def add_condition_option(parser) -> None:
+    """`--condition NAME=VALUE …`: eval conditions held, as `skaterl eval`'s options."""
+    parser.add_argument("--condition", nargs="+", default=[], metavar="NAME=VALUE",
+                        help="eval conditions held, as skaterl eval's options: "
+                             + ", ".join(EVAL_CONDITIONS))
+
+
+def conditions(parser, pairs) -> dict:
+    """`NAME=VALUE` pairs as eval's conditions; an unknown name or a bad value is refused."""
+    held = {}
+    for pair in pairs:
+        name, _, value = pair.partition("=")
+        if name not in EVAL_CONDITIONS:
+            parser.error(f"--condition {pair!r}: unknown condition {name!r}; choose from "
+                         + ", ".join(EVAL_CONDITIONS))
+        try:
+            held[name] = float(value)
+        except ValueError:
+            parser.error(f"--condition {pair!r}: the value must be a number")
+    return held
 
 
 def torque_limit(model, joint: str) -> float:
     return float(model.actuator_forcerange[model.actuator(joint.removesuffix("_joint")).id, 1])
 
 
-def rollout(pol, speed: float, episodes: int, seconds: float, seed: int, joints):
+def rollout(pol, speed: float, episodes: int, seconds: float, seed: int, joints,
+            held=None):
     """(env, records (worlds, steps) per metric, actions (worlds, steps, 12), torques
-    (worlds, steps, len(joints)) N·m) of `episodes` worlds from `seed`."""
-    config = evaluate.eval_config(pol, seconds, {})
-    env = evaluate.make_env(pol.meta["task"], config, {}, episodes, "cpu")
+    (worlds, steps, len(joints)) N·m) of `episodes` worlds from `seed`, under eval's
+    conditions `held` (nominal physics without)."""
+    held = held or {}
+    config = evaluate.eval_config(pol, seconds, held)
+    env = evaluate.make_env(pol.meta["task"], config, held, episodes, "cpu")
     sensor = np.array([env.model.sensor(f"{j.removesuffix('_joint')}_force").adr[0]
                        for j in joints])
     command = jnp.zeros((episodes, 3)).at[:, 0].set(speed)
