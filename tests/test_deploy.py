@@ -235,12 +235,31 @@ def test_the_training_logs_air_per_swing_is_the_evals_air_time_per_swing():
     phase = (np.arange(steps) + 0.5) * task.dt / task.schedule.period % 1.0
     swing = np.array([gait.swing_indicator(task.schedule, "left", p, np) for p in phase])
     contact = np.where(swing > 0, np.arange(steps) % 5 < 2, True)
-    logged = [task.step_metrics(r, runner.info, np.array([c, True]), np.array([s, -1.0]), np)
+    info = {**runner.info, "previous_action": runner.info["last_action"]}
+    logged = [task.step_metrics(r, info, np.array([c, True]), np.array([s, -1.0]), np)
               ["left_air_per_swing_s"] for c, s in zip(contact, swing)]
     air, _ = metrics.air_time_per_swing(contact[None].astype(float), swing[None],
                                         np.ones((1, steps)), task.dt)
     assert 0.5 < air[0] < 0.7                    # 3 of every 5 swing steps in the air
     np.testing.assert_allclose(np.mean(logged), air[0], rtol=1e-6)
+
+
+def test_the_smoothness_metrics_count_servos_at_their_limits_and_the_actions_change():
+    """`torque_at_limit`: the share of the 12 leg servos within 5 % of their force limit (PAL's
+    URDF v1 efforts); `action_change`: Σ(a − a_prev)², as the action-rate term sums it."""
+    runner = sim2sim.Runner(policy.load(None), sim_dt=0.005, command=(0.5, 0.0, 0.0))
+    task, r = runner.task, runner.readings()
+    limits = task.torque_limits
+    assert limits.shape == (12,) and limits[3] == pytest.approx(140.4)     # the left knee
+    force = np.zeros(12)
+    force[[0, 3, 7]] = [-limits[0], 0.96 * limits[3], 0.9 * limits[7]]    # two at it, one not
+    action, previous = np.full(12, 0.25), np.zeros(12)
+    previous[0] = 1.25
+    m = task.step_metrics(dataclasses.replace(r, actuator_force=force),
+                          {**runner.info, "last_action": action, "previous_action": previous},
+                          np.array([True, True]), np.array([-1.0, -1.0]), np)
+    assert m["torque_at_limit"] == pytest.approx(2 / 12)
+    assert m["action_change"] == pytest.approx(1.0 + 11 * 0.0625)
 
 
 def test_eval_on_stiff_trucks_scales_their_stiffness_and_damping_and_keeps_the_whole_swing():

@@ -158,8 +158,9 @@ class Runner:
         ended, updates = task.task_termination(r, info, np)
         info.update(updates, last_action=action, task_steps=info["task_steps"] + 1)
         fell = bool(task.fell(r, np) | ended) or not np.all(np.isfinite(self.data.qpos))
-        record = {k: float(v) for k, v in task.step_metrics(r, info, in_contact, swing,
-                                                            np).items()}
+        metrics = task.step_metrics(r, {**info, "previous_action": self.info["last_action"]},
+                                    in_contact, swing, np)
+        record = {k: float(v) for k, v in metrics.items()}
         record.update(base_z=float(self.data.qpos[2]), joint_torques=np.array(r.actuator_force),
                       done=float(fell))
         self.info = info

@@ -340,7 +340,7 @@ class LeggedTask(Env):
         with np.errstate(all="ignore"):
             readings = self._zero_readings()
             info = {**self.task.episode_state(np), "command": z(3), "phase": np.zeros(()),
-                    "last_action": z(self.action_size)}
+                    "last_action": z(self.action_size), "previous_action": z(self.action_size)}
             return tuple(self.task.step_metrics(readings, info, np.ones(2, bool), z(2), np))
 
     # -- step -----------------------------------------------------------------------------
@@ -446,7 +446,9 @@ class LeggedTask(Env):
                        **({"unaided": info["unaided"], "unaided_end": info["unaided"] & done}
                           if self._assist_unaided else {}),
                        **rule_metrics,
-                       **self.task.step_metrics(readings, info, in_contact, swing, jnp))
+                       **self.task.step_metrics(
+                           readings, {**info, "previous_action": state.info["last_action"]},
+                           in_contact, swing, jnp))
         # A diverged world's readings are garbage (not only NaN): its metrics read 0, but for
         # `diverged` itself and `terminated` (its episode ended: eval counts it as a fall).
         metrics = {k: jnp.where(diverged & (k not in ("diverged", "terminated")), 0.0,

@@ -82,13 +82,17 @@ def travelled(x: np.ndarray, y: np.ndarray, alive: np.ndarray) -> float:
 
 
 def common(records: dict, alive: np.ndarray, terminated: np.ndarray, dt: float) -> dict:
-    """What every task's eval row starts with: episodes, survival, length, torque, power."""
+    """What every task's eval row starts with: episodes, survival, length, torque, power, and
+    the servos' share of time at their limits and the action's step-to-step change."""
     return {
         "episodes": int(alive.shape[0]),
         "survival_rate": float(np.mean(~terminated)),
         "mean_episode_s": float(np.mean(alive.sum(axis=1).astype(int)) * dt),
         "torque_rms_Nm": masked_mean(records["torque_rms"], alive),
         "mech_power_W": masked_mean(records["mech_power"], alive),
+        # how smooth the servos' commands are: a bang-bang policy shows both high
+        "torque_at_limit_share": masked_mean(records["torque_at_limit"], alive),
+        "action_change": masked_mean(records["action_change"], alive),
     }
 
 
@@ -107,7 +111,8 @@ def format_table(columns: tuple[str, ...], rows: dict[str, dict]) -> str:
     short = {c: (re.sub(r"_(mps|s)$", "", c).replace("_deg", "°").replace("right_foot_", "rf_")
                  .replace("_per_", "/").replace("longest_air", "max_air")
                  .replace("deck_speed_p5_p95", "deck p5–p95").replace("heading_drift", "drift")
-                 .replace("touchdowns", "td").replace("pushes", "push"))
+                 .replace("touchdowns", "td").replace("pushes", "push")
+                 .replace("torque_at_limit_share", "τ at limit"))
              for c in columns}
 
     def cell(value):

@@ -171,7 +171,7 @@ class Skate(Task):
                      "pushes_per_cycle", "air_time_per_swing_s", "longest_air_per_swing_s",
                      "heading_drift_deg_per_10m", "slip_distance_m", "right_foot_drift_m",
                      "distance_m",
-                     "mech_power_W")
+                     "mech_power_W", "torque_at_limit_share")
     references = ("none", "push")
     speed_metric = ("deck_speed", "deck speed (m/s)")
     contact_rows = (("left foot on ground", "left_foot_contact"),

@@ -23,6 +23,7 @@ from skaterl.tasks import frames, gait
 from skaterl.tasks.frames import fallen, projected_gravity, roll_pitch_yaw, to_heading
 
 GROUPS = ("position", "velocity", "clock", "command", "action")
+TORQUE_AT_LIMIT = 0.95   # of a servo's force limit: `torque_at_limit` counts it as saturated
 
 
 def servo_targets(default_pose, offset, scales, action, joint_low, joint_high, xp=np):
@@ -202,6 +203,10 @@ class Task:
         self.default_pose = default_pose
         self.joint_low, self.joint_high = joint_low, joint_high
         self.robot_weight = robot_weight
+        from skaterl.tasks.config import servo_force_limits
+        limits = servo_force_limits(config)                 # hip yaw … ankle roll, N·m
+        self.torque_limits = np.array([limits[int(name.split("_")[2]) - 1]
+                                       for name in reemc.LEG_JOINT_NAMES], np.float32)
         self.reference_name = config.get("reference", "none")
         if self.reference_name not in self.references:
             from skaterl.tasks.config import fail
@@ -397,7 +402,8 @@ class Task:
         return xp.linalg.norm(r.sole_linvel, axis=-1)
 
     def step_metrics(self, r: Readings, info: dict, in_contact, swing, xp) -> dict:
-        """Per-step metrics (training log, eval records, deploy-sim records)."""
+        """Per-step metrics (training log, eval records, deploy-sim records); `info` holds the
+        step's action as "last_action" and the one before it as "previous_action"."""
         speed = r.com_linvel_heading[0]
         f32 = xp.float32
         return {"command_speed": info["command"][0], "speed": speed,
@@ -411,6 +417,12 @@ class Task:
                 "left_air_per_swing_s": ((~in_contact[0]) & (swing[0] > 0)).astype(f32)
                 * self.schedule.period,
                 "torque_rms": xp.sqrt(xp.mean(xp.square(r.actuator_force))),
+                # a servo at its limit is a bang-bang one: the share of the 12 within 5 % of it
+                "torque_at_limit": xp.mean(xp.abs(r.actuator_force)
+                                           >= TORQUE_AT_LIMIT * self.torque_limits).astype(f32),
+                # Σ(a − a_prev)², the action's step-to-step change (walking r7's sum)
+                "action_change": xp.sum(xp.square(info["last_action"]
+                                                  - info["previous_action"])),
                 "mech_power": xp.sum(xp.abs(r.actuator_force * r.joint_vel)),
                 "base_x": r.base_pos[0], "base_y": r.base_pos[1],
                 **self.task_metrics(r, info, xp)}
