@@ -111,12 +111,14 @@ METRIC_TOLERANCE, SWING_TOLERANCE = 1e-6, 2e-4
 
 def _parity_setup():
     """The shipped skate policy and a quiet skate config that never ends an episode early
-    (so 5 s of riding, standing and falling are all compared) and steers to a 0.1 rad heading."""
+    (so 5 s of riding, standing and falling are all compared) and steers to a 0.1 rad heading
+    that turns on at a joystick's 0.05 rad/s."""
     shipped = policy.load(None)
     config = task_config.disable_randomness(task_config.with_defaults(
         shipped.meta["env_config"], tasks.default_config("skate")))
     config.reset.joint_noise, config.reset.random_phase = 0.0, False
     config.heading.target_offset = (0.1, 0.1)
+    config.heading.turn_rate = (0.05, 0.05)
     config.termination.update(min_base_height=-10.0, max_tilt=10.0, joint_limit_margin=10.0)
     config.on_deck.max_off_time = 100.0
     shipped.meta = {**shipped.meta, "env_config": json.loads(config.to_json())}
@@ -184,7 +186,7 @@ def test_deploy_runner_builds_the_tasks_observation_clock_and_metrics_over_5s():
     command = np.array([0.5, 0.0, 0.0])
     state = reset(jax.random.PRNGKey(0), jnp.asarray(command))
     runner = sim2sim.Runner(shipped, sim_dt=config.sim_dt, command=tuple(command),
-                            episode={"heading_target": 0.1})
+                            episode={"heading_target": 0.1, "turn_rate": 0.05})
     parts = env.task.observation_parts()
     worst = {group: 0.0 for group in PARITY_TOLERANCE}
     worst_metric, on_deck_seen, yaw_commands = {}, set(), []
@@ -222,6 +224,9 @@ def test_deploy_runner_builds_the_tasks_observation_clock_and_metrics_over_5s():
     assert on_deck_seen == {0.0, 1.0}                # it stood on the deck, then fell off
     np.testing.assert_allclose(runner.info["command"], np.asarray(state.info["command"]),
                                atol=1e-6)             # steered to the heading alike
+    np.testing.assert_allclose(runner.info["heading_target"], state.info["heading_target"],
+                               atol=1e-6)             # which turned alike
+    assert float(state.info["heading_target"]) == pytest.approx(0.1 + 0.05 * 5.0, abs=1e-4)
     assert max(abs(c) for c in yaw_commands) > 0.05   # towards the 0.1 rad target
 
 

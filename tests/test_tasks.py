@@ -83,6 +83,33 @@ def test_commands_are_drawn_from_their_ranges(skate, walk):
     assert float(jnp.std(walk_cmd[:, 2])) > 0.1
 
 
+def test_a_joystick_turn_turns_the_heading_target_and_is_fed_forward():
+    """`heading.turn_rate`: each episode's turn rate is drawn from it (0 in `hold_share` of
+    them); the heading target turns on by rate · dt a step, and the yaw-rate command the policy
+    sees is the rate plus the heading term, clipped at `max_yaw_rate`."""
+    config = _quiet("skate", reference="none")
+    config.heading.update(turn_rate=(0.1, 0.25), hold_share=0.5, target_offset=(0.0, 0.0))
+    env = tasks.make("skate", config)
+    keys = jax.random.split(jax.random.PRNGKey(0), 64)
+    start = jax.vmap(env.reset)(keys)
+    turn = np.asarray(start.info["turn_rate"])
+    held = turn == 0.0
+    assert 0.3 < held.mean() < 0.7 and np.all((turn[~held] >= 0.1) & (turn[~held] <= 0.25))
+    state = start
+    for _ in range(3):
+        before = state
+        state = jax.vmap(env.step)(state, jnp.zeros((64, 12)))
+        np.testing.assert_allclose(state.info["heading_target"],
+                                   before.info["heading_target"] + turn * env.dt, atol=1e-6)
+    yaw = np.asarray(state.metrics["heading"])
+    # a step's command is steered from its target before that step's turn
+    error = np.asarray(before.info["heading_target"]) - yaw
+    want = np.clip(turn + config.heading.gain * np.arctan2(np.sin(error), np.cos(error)),
+                   -0.3, 0.3)
+    np.testing.assert_allclose(state.metrics["yaw_rate_command"], want, atol=1e-5)
+    np.testing.assert_array_equal(state.metrics["turn_rate"], turn)
+
+
 def _run(env, reset, step, seconds, action=None, seed=0, before=None):
     state = reset(jax.random.PRNGKey(seed))
     if before is not None:
@@ -346,6 +373,9 @@ def test_shoves_change_the_base_velocity_when_switched_on():
     ({"action_scale_factor.left": (1.0, 1.0, 0.0, 1.0, 1.0, 1.0)}, "action_scale_factor.left"),
     ({"gait.swing_rise": 0.2}, r"gait.weight_shift / swing_rise / swing_roll = \(0.04, 0.2, "
                                r"0.15\): the push cannot reach: left sole .* out of reach"),
+    ({"heading.turn_rate": (-0.5, 0.5)}, r"heading.turn_rate = \(-0.5, 0.5\): must lie within "
+                                          r"±heading.max_yaw_rate \(0.3 rad/s\)"),
+    ({"heading.hold_share": 1.5}, r"heading.hold_share = 1.5: must be in \[0, 1\]"),
 ])
 def test_bad_config_values_are_refused_by_name(change, message):
     config = tasks.default_config("skate")

@@ -9,6 +9,7 @@ import pathlib
 import sys
 
 import skaterl
+from skaterl.eval.course import COURSES
 from skaterl.tasks import TASKS
 
 # The parser must not import MuJoCo, JAX or Brax (`--help` in well under a second), so it names
@@ -162,10 +163,22 @@ def _eval(args) -> int:
     from skaterl.eval import evaluate, plots
     from skaterl.tasks import metrics
     pol = policy.load(args.policy, task=args.task, average_from=args.average_from)
-    _check_policy_args(pol, args.speeds, args.seconds)
     out = Path(args.out) if args.out else (
         Path(args.policy) / "eval" if args.policy and Path(args.policy, "config.json").is_file()
         else Path("out/eval"))
+    if args.course:
+        row = evaluate.evaluate_course(pol, args.course, args.course_speed, args.course_radius,
+                                       args.episodes, _conditions(args), args.backend,
+                                       args.seed, out)
+        print(f"{row['course']} at {row['speed_mps']:g} m/s, radius {row['turn_radius_m']:.2f} m "
+              f"({row['max_turn_rate_radps']:.2f} rad/s), {row['episodes']} rides of "
+              f"{row['seconds']:.1f} s: survival {row['survival_rate']:.2f}, cross-track error "
+              f"{row['cross_track_error_m']:.2f} m (worst {row['cross_track_max_m']:.2f}), "
+              f"completed {row['completed']:.2f} of the path, yaw-rate error "
+              f"{row['yaw_rate_error_radps']:.3f} rad/s, deck roll {row['deck_roll_deg']:.1f}°")
+        print(f"wrote {out / f'course_{args.course}.json'} and {out / f'course_{args.course}.png'}")
+        return 0
+    _check_policy_args(pol, args.speeds, args.seconds)
     result = evaluate.evaluate(pol, tuple(args.speeds), args.episodes, args.seconds,
                                _conditions(args), args.backend, args.seed, out)
     task = tasks.task_class(result["task"])
@@ -180,10 +193,13 @@ def _eval(args) -> int:
 def _play(args) -> int:
     from skaterl.view import play
     result = play.play(args.policy, args.out, args.speed, args.seconds, args.width, args.height,
-                       args.camera, progress=not args.no_progress)
+                       args.camera, progress=not args.no_progress, course=args.course,
+                       radius=args.course_radius)
     falls = (f", {result['falls']} fall(s), the first after {result['first_fall_s']:.1f} s"
              if result["falls"] else ", no fall")
-    print(f"wrote {result['video']} ({result['seconds']:.1f} s{falls}) and {result['strip']}")
+    path = f" and {result['path_plot']}" if "path_plot" in result else ""
+    print(f"wrote {result['video']} ({result['seconds']:.1f} s{falls}), {result['strip']}"
+          f"{path}")
     return 0
 
 
@@ -299,6 +315,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the policy's training assist (env.assist) held at SHARE of its whole")
     p.add_argument("--average-from", type=INDEX, default=None, metavar="ITER",
                    help="a run's policy averaged over its checkpoints from iteration ITER on")
+    p.add_argument("--course", choices=COURSES, default=None,
+                   help="instead of the speed grid, ride a course a scripted joystick drives "
+                        "(--episodes rides; cross-track error, path plot)")
+    p.add_argument("--course-speed", type=POSITIVE, default=0.6, help="m/s, for --course")
+    p.add_argument("--course-radius", type=POSITIVE, default=2.5,
+                   help="m, the course's turns (figure8's loops, slalom's tightest)")
     p.add_argument("--out", default=None, help="default: RUN/eval or out/eval")
     p.set_defaults(run=_eval)
 
@@ -316,6 +338,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out/play",
                    help="folder; an existing video is kept and the new one gets a -2, -3 … name")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--course", choices=COURSES, default=None,
+                   help="ride a course at --speed (its whole length; --seconds unused) and "
+                        "plot the deck's path over it")
+    p.add_argument("--course-radius", type=POSITIVE, default=2.5, help="m, for --course")
     p.set_defaults(run=_play)
 
     p = sub.add_parser("view", help="watch a policy in mujoco.viewer (needs a display)")

@@ -156,7 +156,8 @@ class Runner:
         swing = task.swing(info, np)
         in_contact = r.foot_force > self.config.contact_force
         ended, updates = task.task_termination(r, info, np)
-        info.update(updates, last_action=action, task_steps=info["task_steps"] + 1)
+        info.update(updates)
+        info.update(task.track(r, info, np), last_action=action, task_steps=info["task_steps"] + 1)
         fell = bool(task.fell(r, np) | ended) or not np.all(np.isfinite(self.data.qpos))
         metrics = task.step_metrics(r, {**info, "previous_action": self.info["last_action"]},
                                     in_contact, swing, np)

@@ -173,3 +173,54 @@ def evaluate(policy: Policy, speeds=EVAL_SPEEDS, episodes: int = 64,
         plots.joint_torques(torques[middle], policy.meta["joint_names"], dt,
                             float(speeds[middle]), out / "joint_torques.png")
     return result
+
+
+def evaluate_course(policy: Policy, name: str, speed: float = 0.8, radius: float = 2.0,
+                    episodes: int = 16, conditions=None, backend="cpu", seed=0,
+                    out=None) -> dict:
+    """`episodes` rides of a course (`eval.course`) driven by its scripted joystick: each step
+    the deck speed and turn rate the schedule gives (the heading target turning with it), the
+    start as `evaluate`'s (at rest, a rest start phase). Writes course.json and the path plot."""
+    from skaterl.eval import course as courses
+    config = eval_config(policy, 1.0, conditions or {})
+    drive = courses.make(name, speed, radius, float(config.ctrl_dt))
+    courses.check_turns(drive, policy.meta)
+    config.episode_length = len(drive.speed)
+    config.command.resample_every = config.episode_length + 1
+    env = make_env(policy.meta["task"], config, conditions, episodes, backend)
+    if env.observation_size != policy.observation_size:
+        raise ValueError(f"policy expects {policy.observation_size} observations, task "
+                         f"{env.name} gives {env.observation_size}")
+    act = jax.vmap(lambda obs: policy.act(obs, jnp))
+    keep = ("terminated", "deck_x", "deck_y", "heading", "deck_yaw_rate", "deck_roll",
+            "deck_speed", "yaw_rate_command", "turn_rate")
+
+    @jax.jit
+    def rollout(key):
+        start = jnp.zeros((episodes, 3)).at[:, 0].set(drive.speed[0])
+        state = jax.vmap(env.reset)(jax.random.split(key, episodes), start)
+
+        def step(state, joystick):
+            v, turn = joystick
+            info = {**state.info, "command": state.info["command"].at[:, 0].set(v),
+                    "turn_rate": jnp.full((episodes,), turn)}
+            state = jax.vmap(env.step)(state.replace(info=info), act(state.obs))
+            return state, {k: state.metrics[k] for k in keep}
+
+        return jax.lax.scan(step, state, (jnp.asarray(drive.speed),
+                                          jnp.asarray(drive.turn_rate)))[1]
+
+    records = {k: np.asarray(v).T for k, v in jax.device_get(
+        rollout(jax.random.PRNGKey(seed))).items()}
+    alive, terminated = metrics.alive_mask(records["terminated"])
+    row, paths = courses.ride_metrics(drive, records, alive, terminated)
+    result = {"task": env.task.name, "conditions": dict(conditions or {}), "backend": backend,
+              "radius_m": radius, "policy": policy.meta.get("source", ""),
+              "provenance": policy.meta.get("provenance", {}), **row}
+    if out is not None:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / f"course_{name}.json").write_text(json.dumps(result, indent=1))
+        from skaterl.eval import plots
+        plots.course_paths(drive, paths, records, alive, out / f"course_{name}.png")
+    return result

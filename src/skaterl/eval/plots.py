@@ -1,5 +1,5 @@
 """PNG plots (matplotlib, headless): speed tracking, gait/contact diagram, joint torques,
-training curves."""
+training curves, a course's paths."""
 
 from __future__ import annotations
 
@@ -101,4 +101,24 @@ def training_curves(metrics_jsonl: Path, path, keys=()) -> Path:
         ax.set(xlabel="env steps (M)", title=key)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def course_paths(course, paths, records, alive, path, shown: int = 8) -> Path:
+    """The deck's path (solid, up to `shown` episodes; × where a ride ended early) over the
+    path the course commands from its start (dashed), in metres."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.5, 6))
+    ax.plot(paths[0][:, 0], paths[0][:, 1], "k--", lw=1.5, label="commanded")
+    for w in range(min(shown, len(paths))):
+        up = alive[w] > 0
+        x, y = records["deck_x"][w, up], records["deck_y"][w, up]
+        line, = ax.plot(x, y, lw=1.0, alpha=0.8, label="deck" if w == 0 else None)
+        if not up.all():
+            ax.plot(x[-1], y[-1], "x", color=line.get_color(), ms=8)
+    ax.set(xlabel="x (m)", ylabel="y (m)", aspect="equal",
+           title=f"{course.name}: {course.speed[0]:g} m/s, radius "
+                 f"{course.speed[0] / course.max_turn_rate:.1f} m")
+    ax.legend(fontsize=8, loc="best")
+    ax.grid(alpha=0.3)
     return _save(fig, path)

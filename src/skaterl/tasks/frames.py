@@ -82,8 +82,10 @@ def fallen(base_z, gravity_local, joint_pos, joint_low, joint_high, termination,
     return (base_z < termination.min_base_height) | (tilt > termination.max_tilt) | out_of_limits
 
 
-def heading_yaw_rate_command(target, yaw, gain, max_yaw_rate, xp=None):
-    """ψ̇_cmd = clip(gain · wrap(ψ_target − ψ), ±max) (rad/s): legged_gym's heading command."""
+def heading_yaw_rate_command(target, yaw, gain, max_yaw_rate, xp=None, turn_rate=0.0):
+    """ψ̇_cmd = clip(ψ̇_turn + gain · wrap(ψ_target − ψ), ±max) (rad/s): legged_gym's heading
+    command, with a joystick's turn rate fed forward (its target turning at that rate)."""
     xp = xp or _jnp()
     delta = target - yaw
-    return xp.clip(gain * xp.arctan2(xp.sin(delta), xp.cos(delta)), -max_yaw_rate, max_yaw_rate)
+    return xp.clip(turn_rate + gain * xp.arctan2(xp.sin(delta), xp.cos(delta)),
+                   -max_yaw_rate, max_yaw_rate)

@@ -309,6 +309,11 @@ class Skate(Task):
             "target_offset": (-0.2, 0.2),   # rad
             "gain": 1.0,                    # (rad/s) per rad
             "max_yaw_rate": 0.3,            # rad/s
+            # A joystick's turn: the target turns at a rate drawn per episode from `turn_rate`
+            # (rad/s), 0 in a `hold_share` of the episodes (heading hold), and the command
+            # feeds that rate forward. (0, 0): every episode holds its heading.
+            "turn_rate": (0.0, 0.0),
+            "hold_share": 0.0,
         }
         # m the right foot's centre stands ahead of the deck's centre at the start (choice):
         # between the trucks, where both axles carry the rider alike and the board holds a
@@ -426,6 +431,14 @@ class Skate(Task):
         for key in ("gain", "max_yaw_rate"):
             if not c.heading[key] >= 0:
                 task_config.fail(f"heading.{key}", c.heading[key], "must be ≥ 0")
+        task_config.check_range("heading.turn_rate", c.heading.turn_rate)
+        if max(abs(x) for x in c.heading.turn_rate) > c.heading.max_yaw_rate:
+            task_config.fail("heading.turn_rate", c.heading.turn_rate,
+                             f"must lie within ±heading.max_yaw_rate ({c.heading.max_yaw_rate} "
+                             "rad/s), the largest yaw rate the policy is commanded")
+        if not 0 <= c.heading.hold_share <= 1:
+            task_config.fail("heading.hold_share", c.heading.hold_share,
+                             "must be in [0, 1] of the episodes")
         if c.reward.left_swing_speed_touching not in SWING_SPEED_TOUCHING:
             task_config.fail("reward.left_swing_speed_touching",
                              c.reward.left_swing_speed_touching,
@@ -441,14 +454,19 @@ class Skate(Task):
     def sample_episode(self, rng):
         import jax
         import jax.numpy as jnp
-        low, high = self.config.heading.target_offset
+        h = self.config.heading
+        k_target, k_turn, k_hold = jax.random.split(rng, 3)
+        turn = jax.random.uniform(k_turn, minval=h.turn_rate[0], maxval=h.turn_rate[1])
         return {"off_deck_steps": jnp.zeros((), jnp.int32), "on_deck": jnp.ones((), bool),
-                "heading_target": jax.random.uniform(rng, minval=low, maxval=high),
+                "heading_target": jax.random.uniform(k_target, minval=h.target_offset[0],
+                                                     maxval=h.target_offset[1]),
+                "turn_rate": jnp.where(jax.random.uniform(k_hold) < h.hold_share, 0.0, turn),
                 **self.deck_history_start(jnp)}
 
     def episode_state(self, xp=np):
         return {"off_deck_steps": xp.zeros((), xp.int32), "on_deck": xp.ones((), bool),
-                "heading_target": xp.zeros(())}
+                "heading_target": xp.zeros(()), "turn_rate": xp.zeros(()),
+                **self.deck_history_start(xp)}
 
     def deck_history_start(self, xp) -> dict:
         """The deck term's velocity window at an episode's start: standing still."""
@@ -457,10 +475,11 @@ class Skate(Task):
     def track(self, r, info, xp):
         """The deck's xy velocity in the heading frame, this step's first, over the last
         `reward.deck_tracking_average_s` (a window of whole control steps; the deck term scores
-        its mean)."""
+        its mean); the heading target turned on by one step of the joystick's turn rate."""
         velocity = to_heading(r.task["deck_linvel"], r.yaw, xp)[:2]
         history = xp.concatenate([velocity[None], info["deck_velocity_history"][:-1]])
-        return {"deck_velocity_history": history}
+        return {"deck_velocity_history": history,
+                "heading_target": info["heading_target"] + info["turn_rate"] * self.dt}
 
     @property
     def deck_tracking_window(self) -> int:
@@ -528,11 +547,13 @@ class Skate(Task):
         return com_beside_deck(r, xp, deck_yaw), rate, across, weight
 
     def steer(self, r, info, xp):
-        """ψ̇_cmd = clip(gain · wrap(ψ_target − ψ_deck), ±max): the board holds its heading."""
+        """ψ̇_cmd = clip(ψ̇_turn + gain · wrap(ψ_target − ψ_deck), ±max): the board holds its
+        heading, or turns at the joystick's rate ψ̇_turn (`info["turn_rate"]`) while its target
+        turns with it (`track`)."""
         h = self.config.heading
         _, _, deck_yaw = roll_pitch_yaw(r.task["deck_quat"], xp)
         yaw_rate = heading_yaw_rate_command(info["heading_target"], deck_yaw, h.gain,
-                                            h.max_yaw_rate, xp)
+                                            h.max_yaw_rate, xp, info["turn_rate"])
         return xp.concatenate([info["command"][:2], xp.asarray(yaw_rate)[None]])
 
     def right_foot_on_deck(self, r, xp):
@@ -605,6 +626,8 @@ class Skate(Task):
                 "deck_x": d["deck_pos"][0], "deck_y": d["deck_pos"][1],
                 "right_foot_slip": xp.linalg.norm(d["deck_linvel"][:2] - r.sole_linvel[1, :2]),
                 "heading": deck_yaw, "deck_yaw_rate": d["deck_angvel"][2], "deck_roll": deck_roll,
+                # the joystick's turn rate and the yaw rate the policy is commanded
+                "turn_rate": info["turn_rate"], "yaw_rate_command": info["command"][2],
                 # m the pelvis stands beside the deck's centre line, + towards the push foot, in
                 # the deck's frame (it tilts with the deck's roll)
                 "pelvis_beside_deck": pelvis[1],
@@ -649,6 +672,11 @@ class Skate(Task):
             "right_foot_drift_m": M.last(records["right_foot_drift"], alive),
             "pelvis_beside_deck_in_swing_m": beside,
             "com_beside_deck_in_swing_m": com,
+            # the board's turn against the joystick's (0: heading hold), and its lean
+            "yaw_rate_error_radps": M.per_world_mean(
+                np.abs(records["deck_yaw_rate"] - records["turn_rate"]), after_push),
+            "deck_roll_deg": M.per_world_mean(np.degrees(np.abs(records["deck_roll"])),
+                                              after_push),
         }
         return {
             **M.common(records, alive, terminated, dt),
@@ -659,6 +687,8 @@ class Skate(Task):
             "right_foot_drift_m": float(np.mean(per_episode["right_foot_drift_m"])),
             "pelvis_beside_deck_in_swing_m": float(np.mean(beside)),
             "com_beside_deck_in_swing_m": float(np.mean(com)),
+            "yaw_rate_error_radps": float(np.mean(per_episode["yaw_rate_error_radps"])),
+            "deck_roll_deg": float(np.mean(per_episode["deck_roll_deg"])),
             "deck_speed_p5_p95_mps": [float(np.quantile(per_episode["mean_deck_speed_mps"], q))
                                       for q in (0.05, 0.95)],
             "per_episode": {k: [round(float(x), 4) for x in v] for k, v in per_episode.items()},

@@ -392,8 +392,8 @@ class Task:
         return ()
 
     def track(self, r: Readings, info: dict, xp) -> dict:
-        """Episode-state updates the reward reads and nothing else does (JAX task only; the
-        deploy runner has no reward)."""
+        """Episode-state updates after each step's scoring inputs are read (the reward's
+        histories, a moving target), in the JAX task and the deploy runner alike."""
         return {}
 
     def foot_speed(self, r: Readings, swing, xp=None):

@@ -26,14 +26,23 @@ def free_stem(out_dir: Path, stem: str, suffixes=(".mp4", "_strip.png")) -> str:
 
 
 def play(source, out_dir: Path, speed: float = 0.8, seconds: float = 10.0, width: int = 640,
-         height: int = 480, camera: str = "follow", progress: bool = True) -> dict:
+         height: int = 480, camera: str = "follow", progress: bool = True,
+         course: str | None = None, radius: float = 2.5) -> dict:
     """`camera`: "follow" (tracks the robot from behind-left), "follow-side" (from its right)
-    or a camera of the scene. Never overwrites: a taken name gets a `-2`, `-3` … suffix."""
+    or a camera of the scene. Never overwrites: a taken name gets a `-2`, `-3` … suffix.
+    `course` (`eval.course`): the whole course at `speed`, its turns of `radius`, driven by its
+    scripted joystick (a fall starts it again), and a plot of the deck's path over it."""
     import numpy as np
 
     render.gl_backend()                      # fail in one line before simulating anything
     from skaterl.deploy import sim2sim
+    from skaterl.eval import course as courses
     policy = sim2sim.load_any(source)
+    drive = None
+    if course is not None:
+        drive = courses.make(course, speed, radius, policy.meta["ctrl_dt"])
+        courses.check_turns(drive, policy.meta)
+        seconds = drive.seconds
     check_command(policy.meta, speed, seconds)
     runner = sim2sim.Runner(policy, sim_dt=policy.meta["sim_dt"], command=(speed, 0.0, 0.0))
     cameras = list(render.CAMERA_VIEWS) + [runner.model.camera(i).name
@@ -60,15 +69,23 @@ def play(source, out_dir: Path, speed: float = 0.8, seconds: float = 10.0, width
         if bar is not None:
             bar.update()
 
-    frames = []
-    falls, first_fall = 0, None
+    frames, ride = [], []
+    falls, first_fall, at = 0, None, 0
     try:
         film()
         for k in range(1, steps + 1):
-            if runner.step()["done"]:              # keep filming: start the next episode
+            if drive is not None:                  # the joystick's speed and turn this step
+                runner.info["command"][0] = drive.speed[at]
+                runner.info["turn_rate"] = drive.turn_rate[at]
+                at += 1
+            record = runner.step()
+            if not falls:
+                ride.append(record)
+            if record["done"]:                     # keep filming: start the next episode
                 falls += 1
                 first_fall = first_fall or k * ctrl_dt
                 runner.reset()
+                at = 0
             if k % every == 0:
                 film()
     finally:
@@ -77,14 +94,24 @@ def play(source, out_dir: Path, speed: float = 0.8, seconds: float = 10.0, width
         renderer.close()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    stem = free_stem(out_dir, f"{policy.meta['task']}_{speed:.1f}mps")
+    name = f"{policy.meta['task']}_{speed:.1f}mps" + (f"_{course}" if course else "")
+    stem = free_stem(out_dir, name)
     video = out_dir / f"{stem}.mp4"
     render.write_mp4(video, np.stack(frames), FPS)
     picks = np.linspace(0, len(frames) - 1, STRIP_FRAMES).round().astype(int)
     strip = render.write_png(out_dir / f"{stem}_strip.png",
                              np.concatenate([frames[i][::2, ::2] for i in picks], axis=1))
-    return {"video": str(video), "strip": str(strip), "frames": len(frames),
-            "seconds": steps * ctrl_dt, "falls": falls, "first_fall_s": first_fall}
+    result = {"video": str(video), "strip": str(strip), "frames": len(frames),
+              "seconds": steps * ctrl_dt, "falls": falls, "first_fall_s": first_fall}
+    if drive is not None:                          # the first ride's path over the course
+        from skaterl.eval import plots
+        records = {k: np.array([[r[k] for r in ride]]) for k in ("deck_x", "deck_y",
+                                                                 "heading")}
+        start = (records["deck_x"][0, 0], records["deck_y"][0, 0])
+        path = drive.path(start, float(records["heading"][0, 0]))
+        result["path_plot"] = str(plots.course_paths(
+            drive, [path], records, np.ones((1, len(ride))), out_dir / f"{stem}_path.png"))
+    return result
 
 
 def check_command(meta: dict, speed: float | None = None, seconds: float | None = None) -> None:

@@ -1,0 +1,138 @@
+"""Courses a scripted joystick drives (`eval.course`): their schedules and paths, the
+cross-track error and completion of a ride, the refusals, and `skaterl eval --course` and
+`skaterl play --course` end to end."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from skaterl.cli import main as cli_main
+from skaterl.deploy import policy
+from skaterl.eval import course as courses
+
+
+def test_a_figure_eight_is_two_loops_of_its_radius_that_meet_where_the_lead_in_ends():
+    c = courses.make("figure8", speed=0.8, radius=2.0, dt=0.02)
+    lead = int(round(courses.LEAD_IN_S / 0.02))
+    assert c.max_turn_rate == pytest.approx(0.4)
+    assert np.all(c.turn_rate[:lead] == 0) and np.all(c.speed == pytest.approx(0.8))
+    path = c.path((1.0, -2.0), start_heading=np.pi / 2)
+    end_of_lead = path[lead]
+    np.testing.assert_allclose(end_of_lead, [1.0, -2.0 + 0.8 * courses.LEAD_IN_S], atol=1e-6)
+    loop = (len(c.speed) - lead) // 2
+    np.testing.assert_allclose(path[lead + loop], end_of_lead, atol=0.02)    # back after one
+    np.testing.assert_allclose(path[-1], end_of_lead, atol=0.04)             # and the other
+    left = path[lead + loop // 2] - end_of_lead          # half way round the first loop:
+    np.testing.assert_allclose(left, [-4.0, 0.0], atol=0.05)   # 2R to the left of the heading
+    right = path[lead + loop + loop // 2] - end_of_lead
+    np.testing.assert_allclose(right, [4.0, 0.0], atol=0.05)   # the second loop to the right
+    length = np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))
+    assert length == pytest.approx(0.8 * c.seconds, rel=1e-3)
+
+
+def test_a_slalom_swings_its_turn_rate_both_ways_up_to_speed_over_radius():
+    c = courses.make("slalom", speed=0.6, radius=3.0)
+    turns = c.turn_rate[int(round(courses.LEAD_IN_S / c.dt)):]
+    assert turns.max() == pytest.approx(0.2, rel=1e-3) and turns.min() == pytest.approx(-0.2,
+                                                                                       rel=1e-3)
+    assert c.seconds == pytest.approx(courses.LEAD_IN_S + 2 * courses.SLALOM_PERIOD_S)
+
+
+def test_cross_track_error_is_the_distance_to_the_nearest_point_near_the_rides_progress():
+    path = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]])
+    gap, arc = courses.follow_path(path, np.array([[-1.0, 0.0], [1.0, 0.5], [2.5, 1.0]]),
+                                   window=2.5)
+    np.testing.assert_allclose(gap, [1.0, 0.5, 0.5])
+    np.testing.assert_allclose(arc, [0.0, 1.0, 3.0])
+    # a path that comes back by its start: a ride still at the start is matched to the start,
+    # one that has gone round to the end
+    loop = np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 3.0], [0.0, 3.0], [0.0, 0.2]])
+    _, still = courses.follow_path(loop, np.zeros((4, 2)))
+    np.testing.assert_allclose(still, 0.0)
+    round_ = np.concatenate([loop[:4] + [[0.1, 0.1]], [[0.0, 0.1]]])
+    dense = np.concatenate([np.linspace(a, b, 20) for a, b in zip(round_[:-1], round_[1:])])
+    _, went = courses.follow_path(loop, dense)
+    assert went[-1] > 11.0
+
+
+def _records(xy, heading=0.0, yaw_rate=0.0):
+    n = len(xy)
+    return {"deck_x": xy[None, :, 0], "deck_y": xy[None, :, 1],
+            "heading": np.full((1, n), heading), "deck_yaw_rate": np.full((1, n), yaw_rate),
+            "deck_roll": np.full((1, n), np.radians(4.0))}
+
+
+def test_a_ride_on_the_path_scores_zero_error_and_the_whole_course_one_that_stands_none():
+    c = courses.make("figure8", speed=0.8, radius=2.0)
+    n = len(c.speed)
+    alive, ended = np.ones((1, n)), np.array([False])
+    on = c.path()[1:]
+    row, _ = courses.ride_metrics(c, _records(on), alive, ended)
+    assert row["cross_track_error_m"] < 0.02 and row["completed"] > 0.99
+    assert row["survival_rate"] == 1.0 and row["deck_roll_deg"] == pytest.approx(4.0)
+    assert row["yaw_rate_error_radps"] == pytest.approx(0.4, rel=1e-3)   # a deck that never turns
+    still, _ = courses.ride_metrics(c, _records(np.zeros((n, 2))), alive, ended)
+    assert still["cross_track_error_m"] == 0.0 and still["completed"] < 0.01
+
+
+def test_unknown_courses_and_turns_beyond_the_policy_are_refused_by_name():
+    with pytest.raises(ValueError, match="unknown course 'loop'; choose one of figure8, slalom"):
+        courses.make("loop")
+    with pytest.raises(ValueError, match="course radius 0.0 m: must be > 0"):
+        courses.make("figure8", radius=0.0)
+    shipped = policy.load(None)
+    top = shipped.meta["env_config"]["heading"]["max_yaw_rate"]
+    fast = courses.make("figure8", speed=0.8, radius=0.8 / (top + 0.1))
+    with pytest.raises(ValueError, match=rf"turns at {top + 0.1:.2f} rad/s .* heading.max_yaw_"
+                                         rf"rate = {top} rad/s: a radius of at least"):
+        courses.check_turns(fast, shipped.meta)
+    with pytest.raises(ValueError, match="course speed 3 m/s is outside"):
+        courses.check_turns(courses.make("slalom", speed=3.0, radius=20.0), shipped.meta)
+
+
+def test_eval_course_rides_the_shipped_skater_and_writes_the_row_and_the_path(tmp_path, capsys):
+    """One ride of a slalom at 1.0 m/s, turns of 4 m (0.25 rad/s): the row, its plot, and the
+    heading target turning with the joystick (the deck's mean lean shows it leaning)."""
+    assert cli_main(["eval", "--course", "slalom", "--course-speed", "1.0", "--course-radius",
+                     "4.0", "--episodes", "1", "--out", str(tmp_path)]) == 0
+    row = json.loads((tmp_path / "course_slalom.json").read_text())
+    assert (tmp_path / "course_slalom.png").stat().st_size > 10_000
+    assert row["course"] == "slalom" and row["episodes"] == 1
+    assert row["max_turn_rate_radps"] == pytest.approx(0.25, rel=1e-3)
+    assert row["provenance"]["run"] == policy.load(None).meta["provenance"]["run"]
+    assert 0.0 < row["completed"] <= 1.0 and row["cross_track_error_m"] >= 0.0
+    assert set(row["per_episode"]) == {"cross_track_error_m", "cross_track_max_m", "completed",
+                                       "yaw_rate_error_radps", "deck_roll_deg"}
+    assert "slalom at 1 m/s, radius 4.00 m" in capsys.readouterr().out
+
+
+def test_play_course_drives_the_runner_with_the_joystick_and_plots_the_path(tmp_path,
+                                                                          monkeypatch):
+    """`skaterl play --course`: the schedule's speed and turn reach the runner each step (a
+    course cut to 1 s here) and the first ride's path is plotted over the course's."""
+    from skaterl.deploy import sim2sim
+    from skaterl.view import play
+    make = courses.make
+
+    def short(*args, **kwargs):
+        c = make(*args, **kwargs, lead_in=0.0)
+        return dataclasses.replace(c, speed=c.speed[:50], turn_rate=c.turn_rate[:50])
+
+    seen = []
+    step = sim2sim.Runner.step
+
+    def spy(self):
+        seen.append(float(self.info["turn_rate"]))
+        return step(self)
+
+    monkeypatch.setattr(courses, "make", short)
+    monkeypatch.setattr(sim2sim.Runner, "step", spy)
+    result = play.play(None, tmp_path, speed=0.6, width=160, height=120, progress=False,
+                       course="slalom", radius=3.0)
+    assert result["seconds"] == pytest.approx(1.0)
+    assert (tmp_path / "skate_0.6mps_slalom_path.png").stat().st_size > 5_000
+    assert result["path_plot"].endswith("skate_0.6mps_slalom_path.png")
+    want = 0.2 * np.sin(2 * np.pi * np.arange(50) * 0.02 / courses.SLALOM_PERIOD_S)
+    np.testing.assert_allclose(seen, want, atol=1e-6)
