@@ -82,8 +82,9 @@ def test_help_imports_neither_mujoco_nor_jax_nor_brax():
 
 def test_the_parsers_names_are_the_librarys():
     from skaterl import sim, train
+    from skaterl.eval import course
     assert cli.SCENES == scene.SCENES and cli.BACKENDS == sim.BACKENDS
-    assert cli.PRESETS == train.PRESETS
+    assert cli.PRESETS == train.PRESETS and cli.COURSES == course.COURSES
 
 
 @pytest.mark.parametrize("args, says", [

@@ -1,6 +1,7 @@
 """Gait metrics of `skaterl eval` / `deploy-sim` on hand-built contact sequences."""
 
 import numpy as np
+import pytest
 
 from skaterl.tasks import metrics
 
@@ -39,3 +40,12 @@ def test_table_headers_drop_the_unit_suffix_and_keep_the_words():
     assert header.split()[2:] == ["mean_deck_speed", "deck", "p5–p95", "air_time/swing",
                                   "mean_episode"]
     assert line.split() == ["0.50", "0.200", "0.10–0.30", "0.500", "2.000"]
+
+
+def test_path_length_follows_a_turn_and_stops_at_the_first_fall():
+    t = np.linspace(0.0, np.pi, 101)
+    x, y = np.cos(t)[None], np.sin(t)[None]                  # half a circle of 1 m
+    alive = np.ones((1, 101))
+    assert metrics.path_length(x, y, alive)[0] == pytest.approx(np.pi, rel=1e-3)
+    alive[0, 51:] = 0.0                                        # down half way round
+    assert metrics.path_length(x, y, alive)[0] == pytest.approx(np.pi / 2, rel=1e-3)

@@ -1089,11 +1089,11 @@ def test_the_deck_term_pays_a_steady_ride_not_a_speed_that_swings_about_the_same
         config = _quiet("skate")
         config.reward.deck_tracking_average_s = average_s
         task = tasks.make("skate", config).task
-        info = task.deck_history_start(np)
+        info = task.episode_state(np)
         total = []
         for v in speeds:
             r = types.SimpleNamespace(task={"deck_linvel": np.array([v, 0.0, 0.0])}, yaw=0.0)
-            info = task.track(r, info, np)
+            info = {**info, **task.track(r, info, np)}
             total.append(float(R.linvel_tracking(jnp.array([0.6, 0.0]),
                                                  jnp.asarray(info["deck_velocity_history"].mean(0)),
                                                  config.reward.deck_tracking_sigma)))

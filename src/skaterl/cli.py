@@ -9,15 +9,15 @@ import pathlib
 import sys
 
 import skaterl
-from skaterl.eval.course import COURSES
 from skaterl.tasks import TASKS
 
 # The parser must not import MuJoCo, JAX or Brax (`--help` in well under a second), so it names
 # these here; tests/test_cli.py checks them against skaterl.models.scene.SCENES,
-# skaterl.sim.BACKENDS and skaterl.train.PRESETS.
+# skaterl.sim.BACKENDS, skaterl.train.PRESETS and skaterl.eval.course.COURSES.
 SCENES = ("stand", "skate", "board")
 BACKENDS = ("cpu", "mjx", "warp")
 PRESETS = ("paper", "cpu", "smoke")
+COURSES = ("figure8", "slalom")        # skaterl.eval.course.COURSES
 SPEEDS = list(skaterl.EVAL_SPEEDS)
 
 

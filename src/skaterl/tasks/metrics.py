@@ -81,6 +81,12 @@ def travelled(x: np.ndarray, y: np.ndarray, alive: np.ndarray) -> float:
     return float(np.mean(np.hypot(last(x, alive) - x[:, 0], last(y, alive) - y[:, 0])))
 
 
+def path_length(x: np.ndarray, y: np.ndarray, alive: np.ndarray) -> np.ndarray:
+    """(worlds,) m travelled along the way, live steps only (a turn counts its arc)."""
+    step = np.hypot(np.diff(x, axis=1), np.diff(y, axis=1)) * alive[:, 1:]
+    return np.sum(step, axis=1)
+
+
 def common(records: dict, alive: np.ndarray, terminated: np.ndarray, dt: float) -> dict:
     """What every task's eval row starts with: episodes, survival, length, torque, power, and
     the servos' share of time at their limits and the action's step-to-step change."""

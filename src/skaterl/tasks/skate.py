@@ -677,6 +677,10 @@ class Skate(Task):
                 np.abs(records["deck_yaw_rate"] - records["turn_rate"]), after_push),
             "deck_roll_deg": M.per_world_mean(np.degrees(np.abs(records["deck_roll"])),
                                               after_push),
+            # the servos' mechanical work per metre the deck rolled (J/m): what a glide saves
+            "energy_per_metre_J": (np.sum(records["mech_power"] * alive, axis=1) * dt
+                                   / np.maximum(M.path_length(records["deck_x"],
+                                                              records["deck_y"], alive), 0.1)),
         }
         return {
             **M.common(records, alive, terminated, dt),
@@ -689,6 +693,7 @@ class Skate(Task):
             "com_beside_deck_in_swing_m": float(np.mean(com)),
             "yaw_rate_error_radps": float(np.mean(per_episode["yaw_rate_error_radps"])),
             "deck_roll_deg": float(np.mean(per_episode["deck_roll_deg"])),
+            "energy_per_metre_J": float(np.mean(per_episode["energy_per_metre_J"])),
             "deck_speed_p5_p95_mps": [float(np.quantile(per_episode["mean_deck_speed_mps"], q))
                                       for q in (0.05, 0.95)],
             "per_episode": {k: [round(float(x), 4) for x in v] for k, v in per_episode.items()},
