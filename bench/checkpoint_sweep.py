@@ -1,7 +1,7 @@
 """Eval every checkpoint of one or more runs on the same worlds: survival, deck speed, clock
-agreement, touchdowns, air time, heading drift, where the pelvis and the CoM stand in the swing
-and seconds up per commanded speed (nominal physics, or the trucks of the curriculum's stiff
-start; the deterministic policy).
+agreement, touchdowns, air time, heading drift, where the pelvis and the CoM stand in the swing,
+seconds up and speed error per commanded speed, and how smooth its servos run (nominal physics,
+or the trucks of the curriculum's stiff start; the deterministic policy).
 
     python bench/checkpoint_sweep.py runs/skate-r7 [runs/skate-r6 ...] [--episodes 16]
         [--stiff-trucks 4] [--condition shove=0.5 ...] [--average-from ITER ...]
@@ -72,8 +72,9 @@ def main() -> None:
           + " m/s | mean | s up at each speed | deck m/s | clock agreement | touchdowns a cycle "
           + "| air s a swing "
           + "| drift °/10 m | pelvis beside the deck in the swing, m "
-          + "| CoM beside the deck's line in the swing, m |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+          + "| CoM beside the deck's line in the swing, m | speed error m/s "
+          + "| servos at their limit | Σ(Δa)² a step |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for run in args.runs:
         if args.average_from is None:
             candidates = [(str(int(p.name)), ckpt.read_policy(p))
@@ -108,7 +109,10 @@ def main() -> None:
                   + span("air_time_per_swing_s", "{:.2f}") + " | "
                   + span("heading_drift_deg_per_10m", "{:.0f}") + " | "
                   + span("pelvis_beside_deck_in_swing_m", "{:.2f}") + " | "
-                  + span("com_beside_deck_in_swing_m", "{:.3f}") + " |", flush=True)
+                  + span("com_beside_deck_in_swing_m", "{:.3f}") + " | "
+                  + " / ".join(f"{r['speed_error_mps']:.3f}" for r in rows) + " | "
+                  + span("torque_at_limit_share", "{:.2f}") + " | "
+                  + span("action_change", "{:.3f}") + " |", flush=True)
 
 
 if __name__ == "__main__":
