@@ -49,20 +49,20 @@ def gait_diagram(task, trace, dt, speed, path, seconds=7.0) -> Path:
     plt = _pyplot()
     n = min(len(trace["left_foot_contact"]), int(round(seconds / dt)))
     t = np.arange(n) * dt
-    fig, ax = plt.subplots(figsize=(9, 2.8))
+    fig, ax = plt.subplots(figsize=(9, 1.2 + 0.8 * len(task.contact_rows)))
     swing = trace["left_swing"][:n] > 0
-    ax.fill_between(t, 0, 2, where=swing, color="tab:orange", alpha=0.15, step="post",
-                    label="left swing commanded")
-    (top, top_key), (bottom, bottom_key) = task.contact_rows
-    rows = [(top, trace[top_key][:n], 1.0, "tab:blue"),
-            (bottom, trace[bottom_key][:n], 0.0, "tab:green")]
-    for label, contact, y, color in rows:
-        ax.fill_between(t, y + 0.1, y + 0.9, where=contact > 0.5, color=color, step="post",
-                        label=label)
-    ax.set(xlim=(0, t[-1] if n else 1), ylim=(0, 2), yticks=[0.5, 1.5],
-           yticklabels=[rows[1][0], rows[0][0]], xlabel="time (s)",
+    ax.fill_between(t, 0, len(task.contact_rows), where=swing, color="tab:orange", alpha=0.15,
+                    step="post", label="left swing commanded")
+    colors = ("tab:blue", "tab:purple", "tab:green", "tab:red")
+    k = len(task.contact_rows)
+    for i, (label, key) in enumerate(task.contact_rows):
+        y = k - 1 - i                                  # the first row on top
+        ax.fill_between(t, y + 0.1, y + 0.9, where=trace[key][:n] > 0.5,
+                        color=colors[i % len(colors)], step="post", label=label)
+    ax.set(xlim=(0, t[-1] if n else 1), ylim=(0, k), yticks=np.arange(k) + 0.5,
+           yticklabels=[label for label, _ in reversed(task.contact_rows)], xlabel="time (s)",
            title=f"contacts against the gait clock at {speed:.1f} m/s")
-    ax.legend(fontsize=7, loc="upper right", ncol=3)
+    ax.legend(fontsize=7, loc="lower center", bbox_to_anchor=(0.5, 1.12), ncol=4, frameon=False)
     return _save(fig, path)
 
 

@@ -174,7 +174,8 @@ class Skate(Task):
                      "mech_power_W", "torque_at_limit_share")
     references = ("none", "push")
     speed_metric = ("deck_speed", "deck speed (m/s)")
-    contact_rows = (("left foot on ground", "left_foot_contact"),
+    contact_rows = (("left foot on ground", "left_foot_on_ground"),
+                    ("left foot on deck", "left_foot_on_deck"),
                     ("right foot on deck", "right_foot_on_deck"))
 
     @classmethod
@@ -618,7 +619,14 @@ class Skate(Task):
         sole, pelvis = frames.in_deck_frame(xp.stack([r.sole_pos[1], r.base_pos]),
                                             d["deck_pos"], d["deck_quat"], xp)
         placed = sole[:2]
-        return {"deck_speed": speed, "deck_speed_error": xp.abs(speed - info["command"][0]),
+        # the left sole on the deck (a glide's), as the right one is judged; else on the ground
+        left_on_deck = sole_on_deck(r.sole_pos[0], r.foot_force[0], d["deck_pos"], d["deck_quat"],
+                                    self.config.on_deck, self.config.contact_force, xp)
+        left_down = r.foot_force[0] > self.config.contact_force
+        return {"deck_speed": speed,
+                "left_foot_on_deck": left_on_deck.astype(f32),
+                "left_foot_on_ground": (left_down & ~left_on_deck).astype(f32),
+                "deck_speed_error": xp.abs(speed - info["command"][0]),
                 "right_foot_drift": xp.linalg.norm(placed - xp.asarray(
                     self.right_foot_placement)),
                 "right_foot_on_deck": info["on_deck"].astype(f32),
@@ -694,6 +702,9 @@ class Skate(Task):
             "yaw_rate_error_radps": float(np.mean(per_episode["yaw_rate_error_radps"])),
             "deck_roll_deg": float(np.mean(per_episode["deck_roll_deg"])),
             "energy_per_metre_J": float(np.mean(per_episode["energy_per_metre_J"])),
+            # a glide's share: both soles on the deck
+            "both_feet_on_deck_share": M.masked_mean(records["left_foot_on_deck"] * on_deck,
+                                                     alive),
             "deck_speed_p5_p95_mps": [float(np.quantile(per_episode["mean_deck_speed_mps"], q))
                                       for q in (0.05, 0.95)],
             "per_episode": {k: [round(float(x), 4) for x in v] for k, v in per_episode.items()},
