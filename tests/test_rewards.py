@@ -91,6 +91,8 @@ def test_phase_change_pays_for_touchdowns_and_liftoffs_the_clock_asks_for():
     assert f(R.gait_phase_change(was, now, jnp.array([STANCE, SWING]), held, 5)) == 2.0
     assert f(R.gait_phase_change(was, now, jnp.array([SWING, STANCE]), held, 5)) == 0.0
     assert f(R.gait_phase_change(now, now, jnp.array([STANCE, SWING]), held, 5)) == 0.0
+    # a foot the clock lets be (indicator 0, just after a shove) is paid for neither change
+    assert f(R.gait_phase_change(was, now, jnp.array([0.0, 0.0]), held, 5)) == 0.0
 
 
 def test_phase_change_ignores_a_foot_chattering_at_the_contact_threshold():

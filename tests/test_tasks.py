@@ -344,6 +344,33 @@ def test_domain_randomisation_gives_each_world_its_own_model():
     assert quiet.reset(keys[0]).info["params"] == {}
 
 
+def test_just_after_a_shove_the_clock_lets_the_swinging_foot_be():
+    """`shoves.free_foot_s`: for that long after each shove the left foot (the one that swings)
+    is scored as neither in swing nor in stance, so a catch step is not charged; outside it,
+    and for the right foot, the clock's terms are what they are without the key."""
+    def run(free):
+        config = _quiet("skate", reference="none")
+        config.shoves.update(enabled=True, interval=(0.2, 0.2), speed=(0.0, 0.0),
+                             free_foot_s=free)
+        env = tasks.make("skate", config)
+        state, out = env.reset(jax.random.PRNGKey(2)), []
+        for _ in range(24):
+            state = env.step(state, jnp.zeros(12))
+            out.append((int(state.info["shove_age"]),
+                        float(state.metrics["reward/gait_contact_force"]),
+                        float(state.metrics["left_swing"])))
+        return np.array(out)
+
+    held, freed = run(0.0), run(0.1)
+    ages = freed[:, 0]
+    assert ages[9] == 0 and ages[19] == 0 and ages[10] == 1      # a shove every 10 steps
+    free = ages < 5                                               # 5 steps from each
+    assert free.sum() == 10
+    np.testing.assert_array_equal(freed[~free, 1], held[~free, 1])
+    assert np.all(freed[free, 1] != held[free, 1])                # the left foot's share gone
+    np.testing.assert_array_equal(freed[:, 2], held[:, 2])        # the metrics keep the clock
+
+
 def test_shoves_change_the_base_velocity_when_switched_on():
     config = _quiet("walk")
     config.shoves.enabled = True

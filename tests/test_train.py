@@ -420,14 +420,15 @@ def test_a_privileged_critic_sees_the_hidden_state_and_a_run_resumed_with_it_kee
     # outside training (eval, deploy-sim, play) there is none
     assert tasks.make("skate", config.env, backend="cpu").privileged_size == 0
     # the physics (base velocities, soles' loads, deck roll and pitch, CoM beside the line),
-    # then the episode's four hidden draws; right after a reset, the first state's physics
+    # then the episode's five hidden draws; right after a reset, the first state's physics
     state = env.reset(jax.random.PRNGKey(3))
     privileged = np.asarray(state.info["privileged"])
-    assert privileged.shape == (k,) and k == 11 + 4
-    np.testing.assert_array_equal(privileged[:-4], state.info["first_privileged"])
+    assert privileged.shape == (k,) and k == 11 + 5
+    np.testing.assert_array_equal(privileged[:-5], state.info["first_privileged"])
     assert np.abs(privileged[6:8]).sum() > 0.5          # the soles carry the robot
     shove = state.info["shove_countdown"] * env.dt / config.env.shoves.interval[1]
-    np.testing.assert_allclose(privileged[-1], shove, rtol=1e-6)
+    np.testing.assert_allclose(privileged[-2], shove, rtol=1e-6)
+    assert privileged[-1] == 0.0                        # no free foot (shoves.free_foot_s 0)
 
     # resumed with it turned on: the critic's first layer gains zero rows, so it values every
     # state as the saved critic did, whatever the new inputs read; the actor is the saved one

@@ -36,7 +36,8 @@ jax.tree_util.register_dataclass(Readings, data_fields=[f.name for f in
 # The shared observation parts draw their noise from the first four of five keys, in this
 # order; a task's own noised parts split the fifth.
 _SHARED_NOISE_KEYS = ("projected_gravity", "yaw_rate", "joint_pos", "joint_vel")
-_PRIVILEGED_DRAWS = 4   # `Env._privileged_draws`
+_PRIVILEGED_DRAWS = 5   # `Env._privileged_draws`
+_LONG_AGO = 2 ** 30     # `shove_age` (control steps) of an episode not shoved yet
 
 
 class LeggedTask(Env):
@@ -96,6 +97,11 @@ class LeggedTask(Env):
         self._swing_contact_ends = bool(curriculum_worlds
                                         and config.swing_contact_ends_episode.enabled)
         self._training = bool(curriculum_worlds)   # the task's training rules apply
+        # A foot the clock lets be just after a shove (`shoves.free_foot_s`): the feet that
+        # swing at all (skate's left one).
+        self._free_steps = (int(round(config.shoves.get("free_foot_s", 0.0) / config.ctrl_dt))
+                            if config.shoves.enabled else 0)
+        self._swings = np.array([self.schedule.window(f) is not None for f in gait.FEET])
         # The command curriculum (`config.command.curriculum`): a top speed per world.
         self._command_adapts = self._training and config.command.curriculum.adapt > 0
         # Training's critic inputs (`config.privileged_critic`), in `info["privileged"]`.
@@ -143,14 +149,24 @@ class LeggedTask(Env):
 
     def _privileged_draws(self, info) -> jax.Array:
         """The episode's hidden draws, `_PRIVILEGED_DRAWS` of them: unaided, the assist's share
-        now, the swing rule, the seconds to the next shove over the longest interval."""
+        now, the swing rule, the seconds to the next shove over the longest interval, and the
+        share of `shoves.free_foot_s` still to run (1 just after a shove, 0 outside one)."""
         no = jnp.zeros(())
         unaided = info["unaided"].astype(jnp.float32) if self._assist_unaided else no
         share = self._world_assist_share(info) if self._assist else no
         rule = info["swing_rule"].astype(jnp.float32) if self._swing_contact_ends else no
         shove = (info["shove_countdown"] * self.dt / self.config.shoves.interval[1]
                  if self.config.shoves.enabled else no)
-        return jnp.stack([unaided, share, rule, jnp.clip(shove, 0.0, 2.0)])
+        free = (jnp.clip(1.0 - info["shove_age"] / self._free_steps, 0.0, 1.0)
+                if self._free_steps else no)
+        return jnp.stack([unaided, share, rule, jnp.clip(shove, 0.0, 2.0), free])
+
+    def _foot_free(self, info) -> jax.Array:
+        """() bool: within `shoves.free_foot_s` (whole control steps) of the last shove, the
+        step that fired it the first."""
+        if not self._free_steps:
+            return jnp.zeros((), bool)
+        return info["shove_age"] < self._free_steps
 
     # -- commands -------------------------------------------------------------------------
     def sample_command(self, rng) -> jax.Array:
@@ -177,6 +193,7 @@ class LeggedTask(Env):
                                                   self.config.domain_randomization, k_params,
                                                   self._truck_factor(progress)),
                 "shove_countdown": self._shove_interval(k_shove),
+                "shove_age": jnp.asarray(_LONG_AGO, jnp.int32),
                 **({"command_score": jnp.zeros(())} if self._command_adapts else {}),
                 **({"unaided": jax.random.uniform(jax.random.fold_in(k_task, 2))
                     < self.config.assist.unaided} if self._assist_unaided else {}),
@@ -359,7 +376,12 @@ class LeggedTask(Env):
         info.update(task_info)
         info.update(task.track(readings, info, jnp))
         fell = task.fell(readings, jnp) | task_ended
-        step = Step(task, readings, action, info, swing, in_contact, fell)
+        # Just after a shove (`shoves.free_foot_s`) a swinging foot is scored as neither in
+        # swing nor in stance (indicator 0): a catch step is not charged; the metrics keep
+        # the clock's own indicator.
+        free = self._foot_free(info) & self._swings
+        scored = jnp.where(free, 0.0, swing)
+        step = Step(task, readings, action, info, scored, in_contact, fell)
         # a term weighted 0 is not computed (0 · x is not 0 to XLA: it stays in the step)
         terms = {name: term.func(*term.inputs(step)) for name, term in self.terms.items()
                  if self._scales.get(name, 0.0) != 0.0}
@@ -393,8 +415,10 @@ class LeggedTask(Env):
             assist_share = self._world_assist_share(info)
             physics, assist_force = self._assist_impulse(physics, info, assist_share)
         if self.config.shoves.enabled:
-            physics, info["shove_countdown"] = self._maybe_shove(
+            physics, info["shove_countdown"], fired = self._maybe_shove(
                 physics, info["shove_countdown"], k_shove, k_dir)
+            info["shove_age"] = jnp.where(fired, 0, jnp.minimum(info["shove_age"], _LONG_AGO)
+                                          + 1).astype(jnp.int32)
         physics = self.physics.step(physics, ctrl, info["params"])
         m = physics.measurements
         readings, info, swing, in_contact, fell, terms, reward = self.score(m, action, info)
@@ -477,7 +501,7 @@ class LeggedTask(Env):
         elapsed = (info["task_steps"] + 1) * self.dt
         deep = jnp.stack([gait.deep_in_swing(self.schedule, foot, info["phase"], rule.grace,
                                              jnp, scale, elapsed) for foot in gait.FEET])
-        return jnp.any(deep & in_contact) & info["swing_rule"]
+        return jnp.any(deep & in_contact) & info["swing_rule"] & ~self._foot_free(info)
 
     def _maybe_shove(self, physics, countdown, rng, k_dir):
         countdown = countdown - 1
@@ -489,4 +513,4 @@ class LeggedTask(Env):
                                                                      jnp.sin(angle)]))
         physics = self.physics.add_qvel(physics, jnp.where(fire, kick, 0.0))
         countdown = jnp.where(fire, self._shove_interval(rng), countdown)
-        return physics, countdown
+        return physics, countdown, fire

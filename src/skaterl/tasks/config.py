@@ -125,7 +125,11 @@ def base_config() -> ml_collections.ConfigDict:
                   "phase_range": (0.0, 1.0)},
         "shoves": {"enabled": True,
                    "interval": (5.0, 10.0),   # s between shoves (Playground humanoids)
-                   "speed": (0.1, 0.5)},      # m/s base velocity change, random direction
+                   "speed": (0.1, 0.5),       # m/s base velocity change, random direction
+                   # s after a shove in which the clock lets a swinging foot be: no clock pay
+                   # or charge for where it is, no swing-contact rule, so a step that catches
+                   # the rider costs nothing (0: the clock holds through shoves)
+                   "free_foot_s": 0.0},
         "domain_randomization": {
             "friction": {"enabled": True,
                          "ground": (0.5, 1.2),             # μ floor and soles (Playground 0.4–1.0)
@@ -271,6 +275,8 @@ def validate(config, reward_terms: tuple[str, ...]) -> None:
     check_range("shoves.speed", config.shoves.speed, lower=0.0)
     if config.shoves.enabled and config.shoves.interval[0] < config.ctrl_dt:
         fail("shoves.interval", config.shoves.interval, "must be at least one control step")
+    if not config.shoves.get("free_foot_s", 0.0) >= 0:
+        fail("shoves.free_foot_s", config.shoves.free_foot_s, "must be ≥ 0 s")
     for switch in RANDOMISATION_SWITCHES:
         group = config.domain_randomization[switch]
         for key, value in group.items():

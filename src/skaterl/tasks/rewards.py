@@ -106,10 +106,11 @@ def gait_phase_change(was_in_contact, in_contact, swing, steps_in_state, min_ste
     """Number of feet whose contact changed this step into the state the clock asks for,
     after holding the previous state for at least `min_steps`; walking r13 ("+1 when the gait
     phase changes", to promote taking steps). The hold keeps a foot that chatters at the
-    contact threshold from collecting it every other step."""
-    wants_contact = swing < 0.0
+    contact threshold from collecting it every other step. A foot the clock lets be (swing 0,
+    `shoves.free_foot_s`) collects it neither way."""
+    wanted = jnp.where(in_contact, swing < 0.0, swing > 0.0)
     changed = (was_in_contact != in_contact) & (steps_in_state >= min_steps)
-    return jnp.sum(changed & (in_contact == wants_contact)).astype(jnp.float32)
+    return jnp.sum(changed & wanted).astype(jnp.float32)
 
 
 def joint_velocity_rate(qvel, qvel_1, qvel_2):
