@@ -56,3 +56,20 @@ def test_any_other_layout_change_is_a_clear_error(tmp_path):
         ckpt.load(tmp_path / "00000001", _carry({"speed": 0.0}, obs_size=4), {"task": "skate"})
     with pytest.raises(ckpt.CheckpointError, match="task = 'skate', this run needs 'walk'"):
         ckpt.load(tmp_path / "00000001", _carry({"speed": 0.0}), {"task": "walk"})
+
+
+def test_a_critic_whose_inputs_grew_resumes_with_zeros_for_the_new_ones():
+    """The critic's first layer (and its moments) gains zero rows, the privileged inputs kept
+    in the episode state zero entries at the end (a task that added one, e.g. the free foot's
+    share); any other leaf, or a shrunk one, is left as saved for the shape check to refuse."""
+    kernel = "train.params.value['params']['hidden_0']['kernel']"
+    got = np.arange(6.0).reshape(3, 2)
+    np.testing.assert_array_equal(ckpt._widened_critic(kernel, got, np.zeros((4, 2))),
+                                  [[0, 1], [2, 3], [4, 5], [0, 0]])
+    inputs = ".env_state.info['privileged']"
+    saved = np.ones((1, 2, 3))
+    widened = ckpt._widened_critic(inputs, saved, np.zeros((1, 2, 4)))
+    assert widened.shape == (1, 2, 4) and np.all(widened[..., 3] == 0)
+    assert ckpt._widened_critic(inputs, saved, np.zeros((1, 2, 2))).shape == (1, 2, 3)
+    assert ckpt._widened_critic(".env_state.info['phase']", saved,
+                                np.zeros((1, 2, 4))).shape == (1, 2, 3)

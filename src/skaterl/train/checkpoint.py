@@ -117,15 +117,25 @@ EPISODE_STATE = ".env_state.info["
 CRITIC_FIRST_LAYER = "value['params']['hidden_0']['kernel']"
 
 
+# The critic's inputs themselves, carried in the episode state: a checkpoint from before a task
+# added privileged inputs (at the end) resumes with them at 0 until the next step sets them.
+PRIVILEGED_INPUTS = ".env_state.info['privileged']"
+
+
 def _widened_critic(name: str, got: np.ndarray, want) -> np.ndarray:
-    """`got` with zero rows added to `want`'s shape, for the critic's first layer; else `got`."""
+    """`got` with zeros added to `want`'s shape where the critic's inputs grew: rows of the
+    critic's first layer (and its moments), entries of the privileged inputs; else `got`."""
     shape = tuple(np.shape(want))
-    if (not name.endswith(CRITIC_FIRST_LAYER) or got.ndim != len(shape) or got.ndim < 2
-            or got.shape[:-2] != shape[:-2] or got.shape[-1] != shape[-1]
-            or got.shape[-2] >= shape[-2]):
+    axis = (-2 if name.endswith(CRITIC_FIRST_LAYER)
+            else -1 if name.endswith(PRIVILEGED_INPUTS) else None)
+    if axis is None or got.ndim != len(shape) or got.ndim < -axis:
+        return got
+    axis += got.ndim
+    if (got.shape[:axis] != shape[:axis] or got.shape[axis + 1:] != shape[axis + 1:]
+            or got.shape[axis] >= shape[axis]):
         return got
     pad = [(0, 0)] * got.ndim
-    pad[-2] = (0, shape[-2] - got.shape[-2])
+    pad[axis] = (0, shape[axis] - got.shape[axis])
     return np.pad(got, pad)
 
 
