@@ -91,6 +91,7 @@ def main() -> None:
             state = shove(state, (i == jnp.asarray(shove_step)).astype(jnp.float32))
             state = jax.vmap(env.step)(state, act(state.obs))
             out = {k: state.metrics[k] for k in ("terminated", "com_beside_deck")}
+            out["phase"] = state.info["phase"]
             return state, (out, state.pipeline_state.measurements.qpos)
 
         return jax.lax.scan(step, state, jnp.arange(steps))[1]
@@ -122,6 +123,21 @@ def main() -> None:
                 cell = (grid[:, 0] == s) & (grid[:, 1] == v) & (grid[:, 2] == a) & before
                 row.append(f"{up[cell].mean():6.2f}" if cell.any() else "     –")
             print(f"{s:.2f} m/s, shove {v:.2f} m/s | {header}\n{'':22}| {' '.join(row)}")
+    # by when in the cycle the shove came, all directions together (the swing: from 0.75 s)
+    phase = records["phase"][np.arange(n), shove_step]
+    when = np.floor(phase * args.phases).astype(int) % args.phases
+    at = [(k + 0.5) / args.phases * cycle for k in range(args.phases)]
+    print("\nby when in the cycle the shove came (s after the double support began, bins of "
+          f"{cycle / args.phases:.2f} s; the swing from {config.gait.double_support:.2f} s), "
+          "all directions:")
+    for s in args.speeds:
+        for v in args.sizes:
+            row = []
+            for k in range(args.phases):
+                cell = (grid[:, 0] == s) & (grid[:, 1] == v) & (when == k) & before
+                row.append(f"{up[cell].mean():6.2f}" if cell.any() else "     –")
+            print(f"{s:.2f} m/s, shove {v:.2f} m/s | "
+                  + " ".join(f"{t:5.2f}s" for t in at) + f"\n{'':22}| {' '.join(row)}")
 
 
 if __name__ == "__main__":
