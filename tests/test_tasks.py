@@ -348,10 +348,10 @@ def test_just_after_a_shove_the_clock_lets_the_swinging_foot_be():
     """`shoves.free_foot_s`: for that long after each shove the left foot (the one that swings)
     is scored as neither in swing nor in stance, so a catch step is not charged; outside it,
     and for the right foot, the clock's terms are what they are without the key."""
-    def run(free):
+    def run(free, indicator=0.0):
         config = _quiet("skate", reference="none")
         config.shoves.update(enabled=True, interval=(0.2, 0.2), speed=(0.0, 0.0),
-                             free_foot_s=free)
+                             free_foot_s=free, free_foot_indicator=indicator)
         env = tasks.make("skate", config)
         state, out = env.reset(jax.random.PRNGKey(2)), []
         for _ in range(24):
@@ -361,7 +361,7 @@ def test_just_after_a_shove_the_clock_lets_the_swinging_foot_be():
                         float(state.metrics["left_swing"])))
         return np.array(out)
 
-    held, freed = run(0.0), run(0.1)
+    held, freed, asked = run(0.0), run(0.1), run(0.1, indicator=-1.0)
     ages = freed[:, 0]
     assert ages[9] == 0 and ages[19] == 0 and ages[10] == 1      # a shove every 10 steps
     free = ages < 5                                               # 5 steps from each
@@ -369,6 +369,10 @@ def test_just_after_a_shove_the_clock_lets_the_swinging_foot_be():
     np.testing.assert_array_equal(freed[~free, 1], held[~free, 1])
     assert np.all(freed[free, 1] != held[free, 1])                # the left foot's share gone
     np.testing.assert_array_equal(freed[:, 2], held[:, 2])        # the metrics keep the clock
+    # scored as in stance instead (free_foot_indicator −1): the left foot, down here in its
+    # swing, is paid as a stance foot, +1 where the clock charged it −1 (× 0.02 s)
+    np.testing.assert_allclose(asked[free, 1], held[free, 1] + 2 * 0.02, atol=1e-6)
+    np.testing.assert_array_equal(asked[~free, 1], held[~free, 1])
 
 
 def test_shoves_change_the_base_velocity_when_switched_on():
@@ -403,6 +407,8 @@ def test_shoves_change_the_base_velocity_when_switched_on():
     ({"heading.turn_rate": (-0.5, 0.5)}, r"heading.turn_rate = \(-0.5, 0.5\): must lie within "
                                           r"±heading.max_yaw_rate \(0.3 rad/s\)"),
     ({"heading.hold_share": 1.5}, r"heading.hold_share = 1.5: must be in \[0, 1\]"),
+    ({"shoves.free_foot_indicator": 0.5}, r"shoves.free_foot_indicator = 0.5: must be in "
+                                           r"\[−1, 0\]"),
 ])
 def test_bad_config_values_are_refused_by_name(change, message):
     config = tasks.default_config("skate")

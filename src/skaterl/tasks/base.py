@@ -102,6 +102,7 @@ class LeggedTask(Env):
         self._free_steps = (int(round(config.shoves.get("free_foot_s", 0.0) / config.ctrl_dt))
                             if config.shoves.enabled else 0)
         self._swings = np.array([self.schedule.window(f) is not None for f in gait.FEET])
+        self._free_indicator = float(config.shoves.get("free_foot_indicator", 0.0))
         # The command curriculum (`config.command.curriculum`): a top speed per world.
         self._command_adapts = self._training and config.command.curriculum.adapt > 0
         # Training's critic inputs (`config.privileged_critic`), in `info["privileged"]`.
@@ -376,11 +377,11 @@ class LeggedTask(Env):
         info.update(task_info)
         info.update(task.track(readings, info, jnp))
         fell = task.fell(readings, jnp) | task_ended
-        # Just after a shove (`shoves.free_foot_s`) a swinging foot is scored as neither in
-        # swing nor in stance (indicator 0): a catch step is not charged; the metrics keep
-        # the clock's own indicator.
+        # Just after a shove (`shoves.free_foot_s`) a swinging foot is scored with the
+        # indicator `shoves.free_foot_indicator`: 0 neither in swing nor in stance (a catch
+        # step is not charged), −1 in stance (it is asked for); the metrics keep the clock's.
         free = self._foot_free(info) & self._swings
-        scored = jnp.where(free, 0.0, swing)
+        scored = jnp.where(free, self._free_indicator, swing)
         step = Step(task, readings, action, info, scored, in_contact, fell)
         # a term weighted 0 is not computed (0 · x is not 0 to XLA: it stays in the step)
         terms = {name: term.func(*term.inputs(step)) for name, term in self.terms.items()
