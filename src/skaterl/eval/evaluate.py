@@ -182,11 +182,9 @@ def evaluate_course(policy: Policy, name: str, speed: float = 0.8, radius: float
     the deck speed and turn rate the schedule gives (the heading target turning with it), the
     start as `evaluate`'s (at rest, a rest start phase). Writes course.json and the path plot."""
     from skaterl.eval import course as courses
-    config = eval_config(policy, 1.0, conditions or {})
-    drive = courses.make(name, speed, radius, float(config.ctrl_dt))
+    drive = courses.make(name, speed, radius, float(policy.meta["ctrl_dt"]))
     courses.check_turns(drive, policy.meta)
-    config.episode_length = len(drive.speed)
-    config.command.resample_every = config.episode_length + 1
+    config = eval_config(policy, drive.seconds, conditions or {})
     env = make_env(policy.meta["task"], config, conditions, episodes, backend)
     if env.observation_size != policy.observation_size:
         raise ValueError(f"policy expects {policy.observation_size} observations, task "
