@@ -102,7 +102,9 @@ def test_saved_policy_folder_loads_back_identically(smoke_policy, exported):
 # Per unit group: the JAX task computes in float32, the runner in float64 from the same state
 # (measured worst over the episode: positions 1.2e-7, velocities 4.8e-7, clock 1.3e-5 as the
 # float32 phase accumulates, command 4e-9, last action 0).
-PARITY_TOLERANCE = {"position": 1e-6, "velocity": 5e-6, "clock": 5e-5, "command": 1e-7,
+# The command's yaw rate steers to a heading target that the JAX task advances in float32 by
+# turn_rate * dt each step (the runner in float64): a few float32 ulps of a 0.5 command.
+PARITY_TOLERANCE = {"position": 1e-6, "velocity": 5e-6, "clock": 5e-5, "command": 1e-6,
                     "action": 0.0}
 # Per-step metrics, relative to max(1, |value|); the swing indicator (the clock through its
 # smooth edges) 6e-5, every other metric under 2e-7.
