@@ -332,6 +332,27 @@ def _all_finite(row) -> bool:
     return bool(np.all(np.isfinite(values)))
 
 
+def test_eval_tells_a_rider_that_left_the_deck_from_one_that_fell_over():
+    """Two riders that go down in plain MuJoCo: every joint driven to +1 lifts the right foot
+    off the deck for the 0.3 s that ends an episode; driven to −1 the rider topples first.
+    The row says which (`ended_off_deck_share`) and each episode's length."""
+    shipped = policy.load(None)
+    rows = {}
+    for name, action in (("left the deck", 1.0), ("fell over", -1.0)):
+        driven = dataclasses.replace(shipped)
+        driven.act = lambda obs, xp=np, a=action: np.full(12, a)
+        runner = sim2sim.Runner(driven, sim_dt=0.005, command=(0.4, 0.0, 0.0))
+        trace = runner.run(5.0)
+        steps = len(trace["done"])
+        records = {k: v[None] for k, v in sim2sim._padded(trace, 250).items()}
+        alive, terminated = metrics.alive_mask(records["done"])
+        rows[name] = runner.task.episode_metrics(records, alive, terminated, 0.02)
+        assert rows[name]["per_episode"]["episode_s"] == [pytest.approx(steps * 0.02)]
+        assert steps < 250 and rows[name]["survival_rate"] == 0.0
+    assert rows["left the deck"]["ended_off_deck_share"] == 1.0
+    assert rows["fell over"]["ended_off_deck_share"] == 0.0
+
+
 def test_deploy_sim_runs_the_onnx_policy_at_1khz_and_reports_eval_metrics(exported):
     result = sim2sim.deploy_sim(exported, speeds=(0.3, 0.6), seconds=1.0, sim_dt=0.001)
     assert result["sim_dt"] == 0.001 and set(result["rows"]) == {"0.30", "0.60"}

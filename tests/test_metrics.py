@@ -49,3 +49,12 @@ def test_path_length_follows_a_turn_and_stops_at_the_first_fall():
     assert metrics.path_length(x, y, alive)[0] == pytest.approx(np.pi, rel=1e-3)
     alive[0, 51:] = 0.0                                        # down half way round
     assert metrics.path_length(x, y, alive)[0] == pytest.approx(np.pi / 2, rel=1e-3)
+
+
+def test_a_trailing_run_counts_back_from_each_worlds_last_live_step():
+    flags = np.array([[0, 1, 1, 1, 0, 0], [1, 1, 1, 1, 1, 1], [1, 0, 1, 1, 1, 1],
+                      [0, 0, 0, 0, 0, 0]], float)
+    alive = np.array([[1, 1, 1, 1, 0, 0], [1, 1, 1, 1, 1, 1], [1, 1, 1, 0, 0, 0],
+                      [1, 1, 0, 0, 0, 0]], float)
+    # steps after the last live one do not count, held or not
+    assert metrics.trailing_run(flags, alive).tolist() == [3, 6, 1, 0]

@@ -76,6 +76,16 @@ def last(x: np.ndarray, alive: np.ndarray) -> np.ndarray:
     return np.take_along_axis(x, index, axis=1)[:, 0]
 
 
+def trailing_run(flags: np.ndarray, alive: np.ndarray) -> np.ndarray:
+    """Each world's count of steps, ending at its last live step, in which `flags` (worlds,
+    steps) held without a break."""
+    held = (flags > 0.5) & (alive > 0.5)
+    lengths = alive.sum(axis=1).astype(int)
+    # steps since the last live step that did not hold (or since the start)
+    broke = np.where(~held & (alive > 0.5), np.arange(flags.shape[1]), -1)
+    return np.where(lengths > 0, lengths - 1 - np.max(broke, axis=1), 0)
+
+
 def travelled(x: np.ndarray, y: np.ndarray, alive: np.ndarray) -> float:
     """Mean straight-line distance (m) from the start to the last live step."""
     return float(np.mean(np.hypot(last(x, alive) - x[:, 0], last(y, alive) - y[:, 0])))
