@@ -364,6 +364,9 @@ def test_deploy_sim_runs_the_onnx_policy_at_1khz_and_reports_eval_metrics(export
     assert two["episodes_per_speed"] == 2
     assert len(two["rows"]["0.30"]["per_episode"]["clock_agreement"]) == 2
     policy = sim2sim.load_any(exported)
+    # a policy already loaded rides as its file does (bench/deploy_sweep.py's checkpoints)
+    assert sim2sim.deploy_sim(policy, speeds=(0.3,), seconds=0.5, sim_dt=0.002,
+                              episodes=2)["rows"] == two["rows"]
     a, b, home = (sim2sim.Runner(policy, seed=s) for s in (1, 2, None))
     assert not np.allclose(a.data.qpos, b.data.qpos) and a.time_phase != b.time_phase
     assert home.time_phase == 0.0

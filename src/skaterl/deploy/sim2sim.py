@@ -188,12 +188,12 @@ def _padded(trace: dict, steps: int) -> dict:
 
 def deploy_sim(source, speeds=EVAL_SPEEDS, seconds=20.0, sim_dt=0.001,
                episodes: int = 1, seed: int = 0):
-    """The eval metrics of `source` (a policy.onnx or policy folder) in plain MuJoCo:
-    `episodes` per speed; one episode starts from the home pose, more start from seeded joint
-    noise and a clock phase drawn where a robot at rest can start it
-    (`Task.rest_start_phases`)."""
+    """The eval metrics of `source` (a policy.onnx or policy folder, or a policy already
+    loaded: anything with `meta` and `act(obs)`) in plain MuJoCo: `episodes` per speed; one
+    episode starts from the home pose, more start from seeded joint noise and a clock phase
+    drawn where a robot at rest can start it (`Task.rest_start_phases`)."""
     from skaterl.tasks import metrics
-    policy = load_any(source)
+    policy = source if hasattr(source, "act") else load_any(source)
     meta = policy.meta
     steps = int(round(seconds / meta["ctrl_dt"]))
     rows = {}
