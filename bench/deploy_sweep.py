@@ -9,7 +9,8 @@ speed.
 Issue 12 asks for a policy that rides the same at 1 kHz and at 2 ms as at training's own step;
 a checkpoint that `bench/checkpoint_sweep.py` (the JAX task at training's step) rides well can
 still fall at 1 kHz (docs/reward_audit.md, "s28 measured in full"). About 40 s of one core per
-16 rides of 20 s at 1 kHz.
+16 rides of 20 s at 1 kHz. Skate runs only. Every checkpoint rides with the task config of the
+run's newest (as `bench/checkpoint_sweep.py`'s do): for a staged run, its last stage's.
 """
 
 from __future__ import annotations
@@ -44,13 +45,19 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|")
     for run in args.runs:
         template = policies.load(run)
+        if template.meta["task"] != "skate":
+            parser.error(f"{run}: a {template.meta['task']!r} run; deploy_sweep rides skate runs")
         if args.average_from is None:
             candidates = [(str(int(p.name)), ckpt.read_policy(p))
                           for p in ckpt.complete(run / "checkpoints")]
         else:
             kept = [ckpt.complete(run / "checkpoints", start) for start in args.average_from]
+            for start, k in zip(args.average_from, kept):
+                if not k:
+                    parser.error(f"--average-from {start}: {run} keeps no checkpoint from "
+                                 f"iteration {start} on")
             candidates = [(f"mean of {len(k)}, {int(k[0].name)}…{int(k[-1].name)}",
-                           ckpt.read_average_policy(k)) for k in kept if k]
+                           ckpt.read_average_policy(k)) for k in kept]
         for label, (kernels, biases, obs_mean, obs_std, _) in candidates:
             pol = dataclasses.replace(template, kernels=kernels, biases=biases,
                                       obs_mean=obs_mean, obs_std=obs_std)

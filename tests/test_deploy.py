@@ -100,10 +100,10 @@ def test_saved_policy_folder_loads_back_identically(smoke_policy, exported):
 
 
 # Per unit group: the JAX task computes in float32, the runner in float64 from the same state
-# (measured worst over the episode: positions 1.2e-7, velocities 4.8e-7, clock 1.3e-5 as the
-# float32 phase accumulates, command 4e-9, last action 0).
-# The command's yaw rate steers to a heading target that the JAX task advances in float32 by
-# turn_rate * dt each step (the runner in float64): a few float32 ulps of a 0.5 command.
+# (measured worst over the episode: positions 1.2e-7 to 2.4e-7, velocities 4.8e-7, clock
+# 1.3e-5 as the float32 phase accumulates, last action 0). The command's yaw rate steers to a
+# heading target that the JAX task advances in float32 by turn_rate * dt each step (the runner
+# in float64): 2.4e-7 on jax 0.12.1, a few float32 ulps of a 0.5 command.
 PARITY_TOLERANCE = {"position": 1e-6, "velocity": 5e-6, "clock": 5e-5, "command": 1e-6,
                     "action": 0.0}
 # Per-step metrics, relative to max(1, |value|); the swing indicator (the clock through its
@@ -337,7 +337,7 @@ def test_eval_tells_a_rider_that_left_the_deck_from_one_that_fell_over():
     off the deck for the 0.3 s that ends an episode; driven to −1 the rider topples first.
     The row says which (`ended_off_deck_share`) and each episode's length."""
     shipped = policy.load(None)
-    rows = {}
+    rows, off_at_end = {}, {}
     for name, action in (("left the deck", 1.0), ("fell over", -1.0)):
         driven = dataclasses.replace(shipped)
         driven.act = lambda obs, xp=np, a=action: np.full(12, a)
@@ -346,9 +346,14 @@ def test_eval_tells_a_rider_that_left_the_deck_from_one_that_fell_over():
         steps = len(trace["done"])
         records = {k: v[None] for k, v in sim2sim._padded(trace, 250).items()}
         alive, terminated = metrics.alive_mask(records["done"])
-        rows[name] = runner.task.episode_metrics(records, alive, terminated, 0.02)
-        assert rows[name]["per_episode"]["episode_s"] == [pytest.approx(steps * 0.02)]
+        rows[name] = runner.task.episode_metrics(records, alive, terminated, runner.task.dt)
+        assert rows[name]["per_episode"]["episode_s"] == [pytest.approx(steps * runner.task.dt)]
         assert steps < 250 and rows[name]["survival_rate"] == 0.0
+        off_at_end[name] = int(metrics.trailing_run(1.0 - records["right_foot_on_deck"],
+                                                    alive)[0])
+    # the rule ends an episode on its (max_off + 1)-th step off the deck: the row's criterion
+    max_off = round(runner.config.on_deck.max_off_time / runner.task.dt)
+    assert off_at_end["left the deck"] == max_off + 1 and off_at_end["fell over"] <= max_off
     assert rows["left the deck"]["ended_off_deck_share"] == 1.0
     assert rows["fell over"]["ended_off_deck_share"] == 0.0
 

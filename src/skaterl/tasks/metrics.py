@@ -78,7 +78,7 @@ def last(x: np.ndarray, alive: np.ndarray) -> np.ndarray:
 
 def trailing_run(flags: np.ndarray, alive: np.ndarray) -> np.ndarray:
     """Each world's count of steps, ending at its last live step, in which `flags` (worlds,
-    steps) held without a break."""
+    steps) held without a break (`alive` as `alive_mask` gives it: live from the start)."""
     held = (flags > 0.5) & (alive > 0.5)
     lengths = alive.sum(axis=1).astype(int)
     # steps since the last live step that did not hold (or since the start)

@@ -670,10 +670,10 @@ class Skate(Task):
         beside = M.per_world_mean(records["pelvis_beside_deck"], in_swing)
         # The CoM in the swing: within a few cm of the deck's centre line, the trucks hold it
         com = M.per_world_mean(records["com_beside_deck"], in_swing)
-        # How an episode that ended did: the right foot off the deck for longer than
-        # `on_deck.max_off_time` at its end (it stepped or slid off), else a fall.
+        # How an episode that ended did: the off-deck rule ended it (the right foot off the
+        # deck for longer than `on_deck.max_off_time`, `task_termination`), else it fell over.
         max_off = int(round(self.config.on_deck.max_off_time / dt))
-        off_deck_end = terminated & (M.trailing_run(1.0 - on_deck, alive) >= max_off)
+        off_deck_end = terminated & (M.trailing_run(1.0 - on_deck, alive) > max_off)
         per_episode = {
             "episode_s": lengths * dt,
             "mean_deck_speed_mps": M.per_world_mean(speed, after_push),
@@ -710,8 +710,8 @@ class Skate(Task):
             # a glide's share: both soles on the deck
             "both_feet_on_deck_share": M.masked_mean(records["left_foot_on_deck"] * on_deck,
                                                      alive),
-            # the share of episodes that ended with the right foot off the deck (the rest of
-            # 1 − survival fell over)
+            # the share of episodes the off-deck rule ended (the rest of 1 − survival ended
+            # otherwise: fell over, a joint at its limit, a diverged world)
             "ended_off_deck_share": float(np.mean(off_deck_end)),
             "deck_speed_p5_p95_mps": [float(np.quantile(per_episode["mean_deck_speed_mps"], q))
                                       for q in (0.05, 0.95)],
