@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-from pathlib import Path
 
 import jax
 import jax.numpy as jnp
@@ -28,19 +27,11 @@ import rollouts
 from skaterl.deploy import policy as policies
 from skaterl.eval import evaluate
 from skaterl.tasks import metrics
-from skaterl.train import checkpoint as ckpt
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("runs", type=Path, nargs="+", help="run folders (same task and layout)")
-    parser.add_argument("--speeds", type=float, nargs="+", default=[0.2, 0.4, 0.6, 0.8, 1.0])
-    parser.add_argument("--episodes", type=int, default=16, help="per speed")
-    parser.add_argument("--seconds", type=float, default=20.0)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--average-from", type=int, nargs="+", default=None, metavar="ITER",
-                        help="instead of each checkpoint, the mean of each run's checkpoints "
-                             "from ITER on (one row per ITER; ckpt.read_average_policy)")
+    rollouts.add_sweep_options(parser)                # run folders: same task and layout
     parser.add_argument("--stiff-trucks", type=float, default=None,
                         help="× the trucks' stiffness and damping (skaterl eval --stiff-trucks)")
     rollouts.add_condition_option(parser)
@@ -76,14 +67,8 @@ def main() -> None:
           + "| servos at their limit | Σ(Δa)² a step |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for run in args.runs:
-        if args.average_from is None:
-            candidates = [(str(int(p.name)), ckpt.read_policy(p))
-                          for p in ckpt.complete(run / "checkpoints")]
-        else:
-            kept = [ckpt.complete(run / "checkpoints", start) for start in args.average_from]
-            candidates = [(f"mean of {len(k)}, {int(k[0].name)}…{int(k[-1].name)}",
-                           ckpt.read_average_policy(k)) for k in kept if k]
-        for label, (kernels, biases, obs_mean, obs_std, _) in candidates:
+        for label, (kernels, biases, obs_mean, obs_std, _) in rollouts.sweep_candidates(
+                parser, run, args.average_from):
             records = jax.device_get(rollout(
                 [jnp.asarray(k) for k in kernels], [jnp.asarray(b) for b in biases],
                 jnp.asarray(obs_mean), jnp.asarray(obs_std), jax.random.PRNGKey(args.seed)))

@@ -17,25 +17,18 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-from pathlib import Path
+
+import rollouts
 
 from skaterl.deploy import policy as policies
 from skaterl.deploy import sim2sim
-from skaterl.train import checkpoint as ckpt
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("runs", type=Path, nargs="+", help="run folders")
-    parser.add_argument("--speeds", type=float, nargs="+", default=[0.2, 0.4, 0.6, 0.8, 1.0])
-    parser.add_argument("--episodes", type=int, default=16, help="per speed")
-    parser.add_argument("--seconds", type=float, default=20.0)
-    parser.add_argument("--seed", type=int, default=0)
+    rollouts.add_sweep_options(parser)
     parser.add_argument("--sim-dt", type=float, nargs="+", default=[0.001],
                         help="physics steps (s), each dividing the policy's control step")
-    parser.add_argument("--average-from", type=int, nargs="+", default=None, metavar="ITER",
-                        help="instead of each checkpoint, the mean of each run's checkpoints "
-                             "from ITER on (one row per ITER)")
     args = parser.parse_args()
     if args.episodes < 2:
         parser.error(f"--episodes {args.episodes}: at least 2 (seeded starts)")
@@ -47,18 +40,8 @@ def main() -> None:
         template = policies.load(run)
         if template.meta["task"] != "skate":
             parser.error(f"{run}: a {template.meta['task']!r} run; deploy_sweep rides skate runs")
-        if args.average_from is None:
-            candidates = [(str(int(p.name)), ckpt.read_policy(p))
-                          for p in ckpt.complete(run / "checkpoints")]
-        else:
-            kept = [ckpt.complete(run / "checkpoints", start) for start in args.average_from]
-            for start, k in zip(args.average_from, kept):
-                if not k:
-                    parser.error(f"--average-from {start}: {run} keeps no checkpoint from "
-                                 f"iteration {start} on")
-            candidates = [(f"mean of {len(k)}, {int(k[0].name)}…{int(k[-1].name)}",
-                           ckpt.read_average_policy(k)) for k in kept]
-        for label, (kernels, biases, obs_mean, obs_std, _) in candidates:
+        for label, (kernels, biases, obs_mean, obs_std, _) in rollouts.sweep_candidates(
+                parser, run, args.average_from):
             pol = dataclasses.replace(template, kernels=kernels, biases=biases,
                                       obs_mean=obs_mean, obs_std=obs_std)
             for sim_dt in args.sim_dt:

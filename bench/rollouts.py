@@ -3,6 +3,8 @@ metrics: every world's actions and its leg torques (nominal physics, one command
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -16,6 +18,37 @@ def add_condition_option(parser) -> None:
     parser.add_argument("--condition", nargs="+", default=[], metavar="NAME=VALUE",
                         help="eval conditions held, as skaterl eval's options: "
                              + ", ".join(EVAL_CONDITIONS))
+
+
+def add_sweep_options(parser) -> None:
+    """What the checkpoint sweeps share: run folders, speeds, episodes, seconds, seed, and
+    `--average-from`."""
+    parser.add_argument("runs", type=Path, nargs="+", help="run folders")
+    parser.add_argument("--speeds", type=float, nargs="+", default=[0.2, 0.4, 0.6, 0.8, 1.0])
+    parser.add_argument("--episodes", type=int, default=16, help="per speed")
+    parser.add_argument("--seconds", type=float, default=20.0)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--average-from", type=int, nargs="+", default=None, metavar="ITER",
+                        help="instead of each checkpoint, the mean of each run's checkpoints "
+                             "from ITER on (one row per ITER; ckpt.read_average_policy)")
+
+
+def sweep_candidates(parser, run: Path, average_from) -> list[tuple[str, tuple]]:
+    """(label, `ckpt.read_policy`'s tuple) for each checkpoint of `run`, or for the mean of its
+    checkpoints from each ITER of `average_from`; an ITER with none kept is refused."""
+    from skaterl.train import checkpoint as ckpt
+    if average_from is None:
+        return [(str(int(p.name)), ckpt.read_policy(p))
+                for p in ckpt.complete(run / "checkpoints")]
+    candidates = []
+    for start in average_from:
+        kept = ckpt.complete(run / "checkpoints", start)
+        if not kept:
+            parser.error(f"--average-from {start}: {run} keeps no checkpoint from iteration "
+                         f"{start} on")
+        candidates.append((f"mean of {len(kept)}, {int(kept[0].name)}…{int(kept[-1].name)}",
+                           ckpt.read_average_policy(kept)))
+    return candidates
 
 
 def conditions(parser, pairs) -> dict:
