@@ -565,8 +565,12 @@ class Skate(Task):
     def task_termination(self, r, info, xp):
         on_deck = self.right_foot_on_deck(r, xp)
         off = xp.where(on_deck, 0, info["off_deck_steps"] + 1)
-        max_off = int(round(self.config.on_deck.max_off_time / self.dt))
-        return off > max_off, {"off_deck_steps": off, "on_deck": on_deck}
+        return off > self.max_off_deck_steps, {"off_deck_steps": off, "on_deck": on_deck}
+
+    @property
+    def max_off_deck_steps(self) -> int:
+        """Control steps the right foot may be off the deck; one more ends the episode."""
+        return int(round(self.config.on_deck.max_off_time / self.dt))
 
     def training_termination(self, r, info, in_contact, xp):
         """`com_off_deck_ends_episode`: the CoM beyond `distance` of the deck's line while the
@@ -672,8 +676,8 @@ class Skate(Task):
         com = M.per_world_mean(records["com_beside_deck"], in_swing)
         # How an episode that ended did: the off-deck rule ended it (the right foot off the
         # deck for longer than `on_deck.max_off_time`, `task_termination`), else it fell over.
-        max_off = int(round(self.config.on_deck.max_off_time / dt))
-        off_deck_end = terminated & (M.trailing_run(1.0 - on_deck, alive) > max_off)
+        off_deck_end = terminated & (M.trailing_run(1.0 - on_deck, alive)
+                                     > self.max_off_deck_steps)
         per_episode = {
             "episode_s": lengths * dt,
             "mean_deck_speed_mps": M.per_world_mean(speed, after_push),
