@@ -2,6 +2,8 @@
 a checkpoint was written does not stop a resume; any other difference in the state is a clear
 error."""
 
+from pathlib import Path
+
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -64,12 +66,55 @@ def test_a_critic_whose_inputs_grew_resumes_with_zeros_for_the_new_ones():
     share); any other leaf, or a shrunk one, is left as saved for the shape check to refuse."""
     kernel = "train.params.value['params']['hidden_0']['kernel']"
     got = np.arange(6.0).reshape(3, 2)
-    np.testing.assert_array_equal(ckpt._widened_critic(kernel, got, np.zeros((4, 2))),
+    same = (0, 0)
+    np.testing.assert_array_equal(ckpt._widened(kernel, got, np.zeros((4, 2)), same, None),
                                   [[0, 1], [2, 3], [4, 5], [0, 0]])
     inputs = ".env_state.info['privileged']"
     saved = np.ones((1, 2, 3))
-    widened = ckpt._widened_critic(inputs, saved, np.zeros((1, 2, 4)))
+    widened = ckpt._widened(inputs, saved, np.zeros((1, 2, 4)), same, None)
     assert widened.shape == (1, 2, 4) and np.all(widened[..., 3] == 0)
-    assert ckpt._widened_critic(inputs, saved, np.zeros((1, 2, 2))).shape == (1, 2, 3)
-    assert ckpt._widened_critic(".env_state.info['phase']", saved,
-                                np.zeros((1, 2, 4))).shape == (1, 2, 3)
+    assert ckpt._widened(inputs, saved, np.zeros((1, 2, 2)), same, None).shape == (1, 2, 3)
+    assert ckpt._widened(".env_state.info['phase']", saved, np.zeros((1, 2, 4)), same,
+                         None).shape == (1, 2, 3)
+
+
+def test_an_observation_grown_at_its_end_enters_both_networks_at_zero_weight():
+    """Observed 2 → 3 inputs and 1 → 2 privileged ones: the actor's first layer gains a zero
+    row at the end, the critic's one after the observation's rows and one at the very end;
+    the normaliser's statistics for the new input start as given (mean 0); the observations in
+    the state read 0. Layouts that do not begin alike are refused, naming where they part."""
+    grown = (2, 3)
+    starts = {"std": np.array([[0.5]]), "summed_variance": np.array([[10.0]])}   # one device
+    actor = "train.opt_state[1][0].mu.policy['params']['hidden_0']['kernel']"
+    got = np.arange(4.0).reshape(1, 2, 2) + 1
+    np.testing.assert_array_equal(ckpt._widened(actor, got, np.zeros((1, 3, 2)), grown, starts),
+                                  [[[1, 2], [3, 4], [0, 0]]])
+    critic = "train.params.value['params']['hidden_0']['kernel']"
+    got = np.arange(6.0).reshape(1, 3, 2) + 1      # rows: obs 0, obs 1, privileged 0
+    np.testing.assert_array_equal(
+        ckpt._widened(critic, got, np.zeros((1, 5, 2)), grown, starts),
+        [[[1, 2], [3, 4], [0, 0], [5, 6], [0, 0]]])
+    for leaf, fill in (("mean", 0.0), ("std", 0.5), ("summed_variance", 10.0)):
+        out = ckpt._widened(f".train.normalizer.{leaf}", np.full((1, 2), 7.0), np.zeros((1, 3)),
+                            grown, starts)
+        np.testing.assert_array_equal(out, [[7.0, 7.0, fill]])
+    for obs in (".env_state.obs", ".env_state.info['first_obs']"):
+        out = ckpt._widened(obs, np.full((1, 5, 2), 7.0), np.zeros((1, 5, 3)), grown, starts)
+        assert out.shape == (1, 5, 3) and not np.any(out[..., 2]) and np.all(out[..., :2] == 7)
+
+    path = Path("run/checkpoints/00000003")
+    layout = [["a", 1], ["b", 1]]
+    run = ckpt.Observed(layout + [["c", 1]], own=2, like={"c": "a"})
+    assert ckpt._observed(path, {"observation_size": 2, "observation_layout": layout},
+                          run) == (2, 3)
+    assert ckpt._observed(path, {"observation_size": 3}, run) == (3, 3)
+    # a checkpoint that recorded no layout observed the task's own parts, and maybe more
+    assert ckpt._observed(path, {"observation_size": 2}, run) == (2, 3)
+    with pytest.raises(ckpt.CheckpointError, match=r"observation_size = 1, this run needs 3"):
+        ckpt._observed(path, {"observation_size": 1}, run)
+    with pytest.raises(ckpt.CheckpointError, match=r"observation_size = 2, this run needs 3: "
+                                                   r"only inputs added at the end .* part 0 "
+                                                   r"\(b against a\)"):
+        ckpt._observed(path, {"observation_size": 2, "observation_layout": layout[::-1]}, run)
+    with pytest.raises(ckpt.CheckpointError, match="observation_size = 4"):
+        ckpt._observed(path, {"observation_size": 4}, run)

@@ -181,15 +181,19 @@ def test_deploy_runner_builds_the_tasks_observation_clock_and_metrics_over_5s():
     """5 s of the JAX skate task, 2.5 s under the shipped policy, then toppled by a fixed action;
     after every control step the deploy runner is given the same physics state and builds its
     observation, clock, command and per-step metrics with its own numpy calls of the task's
-    functions."""
+    functions, the gyro's roll and pitch rates (`observe_roll_pitch_rate`) included, after the
+    task's own parts (the shipped policy reads those)."""
     shipped, config = _parity_setup()
+    config.observe_roll_pitch_rate = True
+    shipped.meta = {**shipped.meta, "env_config": json.loads(config.to_json())}
     env = tasks.make("skate", config)
     reset, step = jax.jit(env.reset), jax.jit(env.step)
     command = np.array([0.5, 0.0, 0.0])
     state = reset(jax.random.PRNGKey(0), jnp.asarray(command))
     runner = sim2sim.Runner(shipped, sim_dt=config.sim_dt, command=tuple(command),
                             episode={"heading_target": 0.1, "turn_rate": 0.05})
-    parts = env.task.observation_parts()
+    parts = env.task.observed_parts()
+    assert parts[-1].name == "roll_pitch_rate" and runner.observation().shape == (56,)
     worst = {group: 0.0 for group in PARITY_TOLERANCE}
     worst_metric, on_deck_seen, yaw_commands = {}, set(), []
     steps = int(round(5.0 / env.dt))
@@ -204,7 +208,8 @@ def test_deploy_runner_builds_the_tasks_observation_clock_and_metrics_over_5s():
             break
         # The shipped policy stands; from 2.5 s every joint is driven to +1 so that the rider
         # topples and the right foot leaves the deck (the episode does not end, see above).
-        action = np.clip(shipped.act(obs), -1.0, 1.0) if k < steps // 2 else np.ones(12)
+        action = (np.clip(shipped.act(obs[:shipped.observation_size]), -1.0, 1.0)
+                  if k < steps // 2 else np.ones(12))
         state = step(state, jnp.asarray(action))
         m = state.pipeline_state.measurements
         runner.data.qpos[:], runner.data.qvel[:] = np.asarray(m.qpos), np.asarray(m.qvel)

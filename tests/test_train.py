@@ -463,6 +463,79 @@ def test_a_privileged_critic_sees_the_hidden_state_and_a_run_resumed_with_it_kee
     assert policy_lib.load(run).observation_size == n
 
 
+def test_a_run_resumed_observing_more_acts_and_values_as_it_did_and_trains_on(tmp_path):
+    """`env.observe_roll_pitch_rate` turned on in a resumed run: the observation gains the
+    gyro's roll and pitch rates at its end; both networks' first layers gain zero rows for them
+    (the critic's before its privileged inputs), so the resumed actor and critic give exactly
+    what the saved ones did whatever the new inputs read; it trains on, and its exported policy
+    observes them. Resumed without it again, the grown checkpoint is refused."""
+    import jax
+
+    from skaterl import tasks
+    from skaterl.deploy import policy as policy_lib
+    from skaterl.train import loop as loop_lib
+    from skaterl.train import ppo as ppo_lib
+
+    run = train.train(_smoke(tmp_path, "gyro"), progress=False, stop_after=2).run_dir
+    config = train.load_run_config(run)
+    assert not config.env.observe_roll_pitch_rate
+    train.apply_override(config, "env.observe_roll_pitch_rate=True")
+    env = tasks.make("skate", config.env, backend="cpu", curriculum_worlds=config.ppo.num_envs)
+    n, k = env.observation_size, env.privileged_size
+    assert env.observation_layout()[-1] == ("roll_pitch_rate", 2)
+    state = env.reset(jax.random.PRNGKey(3))
+    assert state.obs.shape == (n,) and np.all(np.isfinite(state.obs))
+
+    algo = ppo_lib.PPO(env, config.ppo, ppo_lib.Layout.of(config.ppo, 1, 1))
+    template = loop_lib.local(algo.init(jax.random.PRNGKey(config.seed)))
+    saved = ckpt.latest(run / "checkpoints")
+    loaded, _ = ckpt.load(saved, template, expect={}, observation=ckpt.Observed.of(env.task))
+    first = lambda tree: jax.tree.map(lambda x: x[0], tree)   # noqa: E731  device 0
+    old = first(ckpt.read_subtree(saved, ("train",)))
+    new_params, normalizer = first(loaded.train.params), first(loaded.train.normalizer)
+    old_normalizer = normalizer.replace(**{key: old["normalizer"][key]
+                                           for key in ("mean", "std", "summed_variance")})
+    np.testing.assert_array_equal(normalizer.mean[:n - 2], old_normalizer.mean)
+    # the new rates' statistics start as the yaw rate's (first entry), over the count seen
+    assert np.all(normalizer.mean[n - 2:] == 0)
+    np.testing.assert_allclose(normalizer.std[n - 2:], old_normalizer.std[0], rtol=1e-6)
+    count = float(normalizer.count.hi) * 2.0 ** 32 + float(normalizer.count.lo)
+    assert count > 0
+    np.testing.assert_allclose(normalizer.summed_variance[n - 2:],
+                               count * old_normalizer.std[0] ** 2, rtol=1e-5)
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(6, n - 2)).astype(np.float32)
+    privileged = rng.normal(size=(6, k)).astype(np.float32)
+    rates = rng.normal(size=(6, 2)).astype(np.float32) * 3
+    grown = np.concatenate([obs, rates, privileged], axis=-1)
+    without = ppo_lib.make_networks(n - 2, env.action_size, config.ppo, k)
+    before = np.concatenate([obs, privileged], axis=-1)
+    np.testing.assert_allclose(
+        algo.networks.policy_network.apply(normalizer, new_params.policy, grown),
+        without.policy_network.apply(old_normalizer, old["params"]["policy"], before),
+        rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(
+        algo.networks.value_network.apply(normalizer, new_params.value, grown),
+        without.value_network.apply(old_normalizer, old["params"]["value"], before),
+        rtol=1e-5, atol=1e-5)
+
+    resumed = train.train(config, run_dir=run, resume=True, progress=False)
+    assert resumed.finished and resumed.iteration == 4
+    _, arrays = _arrays(run)
+    assert all(np.all(np.isfinite(a)) for a in arrays.values() if a.dtype.kind == "f")
+    assert policy_lib.load(run).observation_size == n
+    back = train.load_run_config(run)
+    train.apply_override(back, "env.observe_roll_pitch_rate=False")
+    train.apply_override(back, f"ppo.num_timesteps={2 * back.ppo.num_timesteps}")
+    with pytest.raises(ckpt.CheckpointError, match=rf"observation_size = {n}, this run needs "
+                                                   rf"{n - 2}"):
+        train.train(back, run_dir=run, resume=True, progress=False)
+    # the refused resume left the run's config as it was; each checkpoint reads its own
+    assert train.load_run_config(run).env.observe_roll_pitch_rate
+    assert not train.load_run_config(run, 2).env.observe_roll_pitch_rate
+    assert train.load_run_config(run, 3).env.observe_roll_pitch_rate
+
+
 def test_a_staged_run_is_the_run_resumed_with_each_stages_overrides_where_it_begins(tmp_path):
     """`run.stages`: from a stage's env steps on, its `env.` overrides hold, exactly as if the
     run had been stopped there and resumed with them (here the critic turned privileged at

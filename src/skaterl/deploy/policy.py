@@ -117,7 +117,10 @@ def task_meta(env, config) -> dict:
         "gait_period": float(env.schedule.period),
         "gait": {k: v if isinstance(v, str) else float(v) for k, v in config.gait.items()},
         "obs_scales": {"yaw_rate": float(config.obs_scales.yaw_rate),
-                       "command": [float(x) for x in config.obs_scales.command]},
+                       "command": [float(x) for x in config.obs_scales.command],
+                       # the gyro's x and y, where observed (`observe_roll_pitch_rate`)
+                       **({"roll_pitch_rate": float(config.obs_scales.yaw_rate)}
+                          if config.observe_roll_pitch_rate else {})},
         "command": {k: list(v) if isinstance(v, tuple) else v for k, v in config.command.items()
                     if k != "curriculum"},   # training's own (in env_config)
         "env_config": json.loads(config.to_json()),
@@ -159,9 +162,17 @@ def from_run(run_dir: Path, average_from: int | None = None) -> Policy:
     except ckpt.CheckpointError as e:
         raise PolicyError(str(e)) from None
     iterations = None if average_from is None else [int(p.name) for p in averaged]
-    # the task as the checkpoint was trained on it: the run's stages begun by then
-    config = train_config.staged(config, int(meta["iteration"]) * _steps_per_iteration(config))
+    # the task as the checkpoint was trained on it: the run's config then, its stages begun
+    iteration = int(meta["iteration"])
+    config = load_run_config(run_dir, iteration)
+    config = train_config.staged(config, iteration * _steps_per_iteration(config))
     env = tasks.make(config.task, config.env, backend="cpu")
+    layout = [list(p) for p in env.observation_layout()]
+    if meta.get("observation_layout", layout) != layout or meta["observation_size"] != sum(
+            size for _, size in layout):
+        raise PolicyError(f"run {run_dir}: checkpoint {iteration} observes "
+                          f"{meta.get('observation_layout') or meta['observation_size']}, its "
+                          f"config's task {layout}")
     source = (f"run {run_dir.name}: checkpoint {int(meta['iteration'])}" if iterations is None
               else f"run {run_dir.name}: the mean of {len(averaged)} checkpoints, "
               f"{iterations[0]}…{iterations[-1]}")

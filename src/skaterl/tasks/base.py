@@ -331,13 +331,13 @@ class LeggedTask(Env):
     def _observe(self, readings, info, rng) -> jax.Array:
         keys = jax.random.split(rng, 5)
         key_of = dict(zip(_SHARED_NOISE_KEYS, keys))
-        own = [p.name for p in self.task.observation_parts()
+        own = [p.name for p in self.task.observed_parts()
                if p.noise and p.name not in key_of]
         if own:
             key_of.update(zip(own, jax.random.split(keys[4], len(own))))
         noise = {p.name: self._noise(key_of[p.name], () if p.size == 1 else (p.size,),
                                      self.config.noise[p.noise])
-                 for p in self.task.observation_parts() if p.noise}
+                 for p in self.task.observed_parts() if p.noise}
         return self.task.observe(readings, info, noise, jnp)
 
     # -- rewards and metrics --------------------------------------------------------------

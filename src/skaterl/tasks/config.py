@@ -57,6 +57,12 @@ def base_config() -> ml_collections.ConfigDict:
                            "min_seconds": 3.5},
         },
         "obs_scales": {"yaw_rate": 0.25, "command": (2.0, 2.0, 0.25)},   # (walking paper)
+        # (choice) The base's roll and pitch rates (the gyro's x and y, scaled and noised as
+        # its yaw rate) appended at the end of the policy's observation; the walking paper's
+        # observes the yaw rate alone, so the policy sees a shove's tip only as it tilts the
+        # gravity vector. A run resumed with it turned on keeps its actor and critic: the new
+        # inputs enter their first layers at zero weight (`train.checkpoint.load`).
+        "observe_roll_pitch_rate": False,
         "noise": {                   # uniform ± level × scale (Playground humanoids)
             "enabled": True, "level": 1.0,
             "joint_pos": 0.03, "joint_vel": 1.5, "gravity": 0.05, "gyro": 0.2,
@@ -317,6 +323,7 @@ PREDATED = {
     "reward.left_swing_speed_touching": "over_deck",   # before: as while the foot is up
     "deck_foot_ahead": 0.08,         # before: the right foot over the front bolts
     "privileged_critic": False,      # before: the critic reads the policy's observation
+    "observe_roll_pitch_rate": False,   # before: the gyro's yaw rate alone observed
     "reward.scales.right_foot_placement_tracking": 0.0,   # before the term: not scored
     "reward.right_foot_placement_sigma": 0.0009,   # its kernel's width (unused at scale 0)
 }

@@ -43,6 +43,9 @@ class ObsPart:
     size: int
     group: str
     noise: str | None = None
+    # A part a config adds (`Task.observed_parts`): the part whose normaliser statistics it
+    # starts from when a run resumes observing it (`train.checkpoint.Observed`).
+    like: str | None = None
 
     def __post_init__(self):
         if self.group not in GROUPS:
@@ -258,9 +261,18 @@ class Task:
                 ObsPart("joint_vel", n, "velocity", "joint_vel"),
                 ObsPart("last_action", n, "action"), ObsPart("clock", 2, "clock")]
 
-    @classmethod
-    def observation_layout(cls) -> list[tuple[str, int]]:
-        return [(p.name, p.size) for p in cls.observation_parts()]
+    def observed_parts(self) -> list[ObsPart]:
+        """`observation_parts`, then what the config adds at the end (`observe_roll_pitch_rate`):
+        the policy's observation, in order."""
+        return self.observation_parts() + self.added_parts()
+
+    def added_parts(self) -> list[ObsPart]:
+        """The parts the config adds after the task's own (`observed_parts`)."""
+        return ([ObsPart("roll_pitch_rate", 2, "velocity", "gyro", like="yaw_rate")]
+                if self.config.observe_roll_pitch_rate else [])
+
+    def observation_layout(self) -> list[tuple[str, int]]:
+        return [(p.name, p.size) for p in self.observed_parts()]
 
     def validate(self) -> None:
         """Raises one ValueError naming a bad task-specific config value (after the shared
@@ -315,8 +327,8 @@ class Task:
         return {}
 
     def observe(self, r: Readings, info: dict, noise: dict | None = None, xp=None):
-        """The observation, `observation_parts` in order; `noise` maps a noised part to what
-        is added to it (None: no noise)."""
+        """The observation, `observed_parts` in order; `noise` maps a noised part to what is
+        added to it (None: no noise)."""
         xp = xp or frames._jnp()
         scales = self.config.obs_scales
 
@@ -330,6 +342,8 @@ class Task:
                  noised("joint_vel", r.joint_vel), info["last_action"],
                  gait.clock_observation(info["phase"], xp),
                  *self.observe_task(r, noised, xp)]
+        if self.config.observe_roll_pitch_rate:          # `added_parts`
+            parts.append(noised("roll_pitch_rate", r.gyro_local[:2]) * scales.yaw_rate)
         return xp.nan_to_num(xp.concatenate(parts), nan=0.0, posinf=0.0, neginf=0.0)
 
     def observe_task(self, r: Readings, noised, xp) -> list:

@@ -10,6 +10,7 @@ dtype of every leaf against the state the run expects, and says which one differ
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import re
@@ -122,10 +123,74 @@ CRITIC_FIRST_LAYER = "value['params']['hidden_0']['kernel']"
 PRIVILEGED_INPUTS = ".env_state.info['privileged']"
 
 
-def _widened_critic(name: str, got: np.ndarray, want) -> np.ndarray:
-    """`got` with zeros added to `want`'s shape where the critic's inputs grew: rows of the
-    critic's first layer (and its moments), entries of the privileged inputs; else `got`."""
+# The policy's observation, grown at its end (a run resumed with `observe_roll_pitch_rate`
+# turned on): the new inputs enter both networks' first layers at zero weight (the critic's
+# rows go after the observation's, before its privileged inputs), so the actor acts and the
+# critic values as the saved ones did. The normaliser's statistics for them start as those of
+# the part each is `like` (mean 0: the roll and pitch rates as the yaw rate, same gyro and
+# scale), weighed as the count it has seen; the observation in the state reads 0 until the
+# next step observes them, as a rest start's rates are. Leaf-name ending → axis, and what the
+# new entries start as (a number, or the `_observation_starts` entry of that name).
+OBSERVATION_LEAVES = {
+    "policy['params']['hidden_0']['kernel']": (-2, 0.0),
+    CRITIC_FIRST_LAYER: (-2, 0.0),
+    ".train.normalizer.mean": (-1, 0.0),
+    ".train.normalizer.std": (-1, "std"),
+    ".train.normalizer.summed_variance": (-1, "summed_variance"),
+    ".env_state.obs": (-1, 0.0),
+    ".env_state.info['first_obs']": (-1, 0.0),
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class Observed:
+    """The run's observation, to resume a checkpoint that observed less (`load`)."""
+
+    layout: list[tuple[str, int]]   # (part, size) in order
+    own: int                        # the leading parts the task always observes; a checkpoint
+                                    # that recorded no layout observed these and maybe more
+    like: dict[str, str]            # an added part → the part its statistics start from
+
+    @classmethod
+    def of(cls, task) -> Observed:
+        return cls([(p.name, p.size) for p in task.observed_parts()],
+                   len(task.observation_parts()),
+                   {p.name: p.like for p in task.added_parts() if p.like})
+
+    def offsets(self) -> dict[str, int]:
+        out, at = {}, 0
+        for name, size in self.layout:
+            out[name] = at
+            at += size
+        return out
+
+
+def _insert(got: np.ndarray, axis: int, at: int, size: int, fill) -> np.ndarray:
+    """`got` with `size` entries of `fill` (broadcast over the leading axes) inserted before
+    index `at` of `axis` (< 0)."""
+    axis += got.ndim
+    shape = list(got.shape)
+    shape[axis] = size
+    fill = np.reshape(fill, np.shape(fill) + (1,) * (got.ndim - np.ndim(fill)))
+    block = np.broadcast_to(fill, shape).astype(got.dtype)
+    return np.concatenate([got[(slice(None),) * axis + (slice(None, at),)], block,
+                           got[(slice(None),) * axis + (slice(at, None),)]], axis=axis)
+
+
+def _widened(name: str, got: np.ndarray, want, observed: tuple[int, int],
+             starts: dict | None = None) -> np.ndarray:
+    """`got` grown to `want`'s shape where the inputs grew: the observation from `observed`
+    = (saved, new) sizes (`OBSERVATION_LEAVES`, the new entries' `starts`), then the critic's
+    privileged inputs at the end (zero rows of its first layer and its moments, zero
+    entries); else `got`."""
     shape = tuple(np.shape(want))
+    old, new = observed
+    for ending, (axis, fill) in OBSERVATION_LEAVES.items():
+        if (new > old and name.endswith(ending) and got.ndim == len(shape) >= -axis
+                and got.shape[axis] >= old):
+            got = _insert(got, axis, old, new - old, starts[fill] if isinstance(fill, str)
+                          else fill)
+            break
     axis = (-2 if name.endswith(CRITIC_FIRST_LAYER)
             else -1 if name.endswith(PRIVILEGED_INPUTS) else None)
     if axis is None or got.ndim != len(shape) or got.ndim < -axis:
@@ -139,12 +204,63 @@ def _widened_critic(name: str, got: np.ndarray, want) -> np.ndarray:
     return np.pad(got, pad)
 
 
-def load(path: Path, template, expect: dict, process_index: int = 0):
+def _observed(path: Path, meta: dict, observation: Observed | None) -> tuple[int, int]:
+    """(saved, new) observation sizes. The saved layout must begin the new one; a checkpoint
+    that recorded none must have observed the task's own parts and some of the added ones."""
+    old = meta.get("observation_size")
+    if observation is None or old is None:
+        return 0, 0
+    layout = [list(p) for p in observation.layout]
+    sizes = np.cumsum([0] + [size for _, size in layout])
+    new = int(sizes[-1])
+    saved = meta.get("observation_layout")
+    begins = (layout[:len(saved)] == saved if saved is not None
+              else old in sizes[observation.own:].tolist())
+    if not begins:
+        first = next((i for i, (a, b) in enumerate(zip(saved or [], layout)) if a != b), None)
+        where = (f"; they differ from part {first} ({saved[first][0]} against "
+                 f"{layout[first][0]})" if first is not None else "")
+        raise CheckpointError(
+            f"checkpoint {path} has observation_size = {old}, this run needs {new}: only "
+            f"inputs added at the end of the observation resume{where}")
+    return old, new
+
+
+def _observation_starts(data, saved: dict, observation: Observed,
+                        observed: tuple[int, int]) -> dict:
+    """The normaliser's std and summed variance for the new inputs (per device): each `like`
+    part's (its first entry), else 1, weighed as the saved count of observations."""
+    prefix = ".train.normalizer."
+    std = np.asarray(data[f"leaf_{saved[prefix + 'std']:05d}"], np.float64)
+    if prefix + "count" in saved:
+        count = np.asarray(data[f"leaf_{saved[prefix + 'count']:05d}"], np.float64)
+    else:                            # brax's UInt64 count, in halves
+        hi, lo = (np.asarray(data[f"leaf_{saved[f'{prefix}count.{h}']:05d}"], np.float64)
+                  for h in ("hi", "lo"))
+        count = hi * 2.0 ** 32 + lo
+    old, new = observed
+    offsets = observation.offsets()
+    start = np.ones(std.shape[:-1] + (new - old,))
+    for name, size in observation.layout:
+        like = observation.like.get(name)
+        if offsets[name] >= old and like in offsets and offsets[like] < old:
+            at = offsets[name] - old
+            start[..., at:at + size] = std[..., offsets[like], None]
+    return {"std": start, "summed_variance": count[..., None] * start ** 2}
+
+
+def load(path: Path, template, expect: dict, process_index: int = 0,
+         observation: Observed | None = None):
     """The checkpoint's arrays in the structure of `template`, after checking `expect`
-    (e.g. task, observation size) against its meta and every leaf's shape and dtype."""
+    (e.g. task, observation size) against its meta and every leaf's shape and dtype. With
+    `observation`, the run's, a checkpoint that observed less at the end resumes grown
+    (`OBSERVATION_LEAVES`); its size and layout are checked there, not in `expect`."""
     path = Path(path)
     meta = read_meta(path)
+    observed = _observed(path, meta, observation)
     for key, value in expect.items():
+        if observation is not None and key in ("observation_size", "observation_layout"):
+            continue
         if meta.get(key) != value:
             raise CheckpointError(f"checkpoint {path} has {key} = {meta.get(key)!r}, this run "
                                   f"needs {value!r}")
@@ -158,9 +274,11 @@ def load(path: Path, template, expect: dict, process_index: int = 0):
     file = path / f"process_{process_index}.npz"
     try:
         with np.load(file, allow_pickle=False) as data:
+            starts = (_observation_starts(data, saved, observation, observed)
+                      if observed[1] > observed[0] else None)
             # A per-step output or episode state the checkpoint predates starts as the
             # template's value.
-            arrays = [_widened_critic(name, data[f"leaf_{saved[name]:05d}"], want)
+            arrays = [_widened(name, data[f"leaf_{saved[name]:05d}"], want, observed, starts)
                       if name in saved else np.asarray(want)
                       for name, want in zip(paths, leaves)]
     except FileNotFoundError:

@@ -68,10 +68,18 @@ def new_run_dir(config) -> Path:
     return path
 
 
-def load_run_config(run_dir: Path):
+def load_run_config(run_dir: Path, iteration: int | None = None):
+    """The run's config; with `iteration`, the one its checkpoint of that iteration was
+    trained on: a resume with overrides kept the config before it as config.until-<its first
+    iteration>.json (`_record_config_change`)."""
     path = Path(run_dir) / "config.json"
     if not path.is_file():
         raise FileNotFoundError(f"{run_dir} is not a run folder: no config.json")
+    if iteration is not None:
+        until = sorted((int(p.stem.split("-")[1]), p)
+                       for p in Path(run_dir).glob("config.until-*.json")
+                       if p.stem.split("-")[1].isdigit())
+        path = next((p for last, p in until if last >= iteration), path)
     try:
         return train_config.from_dict(json.loads(path.read_text()))
     except (json.JSONDecodeError, KeyError, TypeError) as e:
@@ -114,30 +122,28 @@ def train(config, run_dir: Path | None = None, resume: bool = False, progress: b
         jax.distributed.initialize(d.coordinator, d.num_processes, d.process_id)
     lead = jax.process_index() == 0
     run_dir = _run_dir(config, run_dir, resume, lead)
-    if resume and lead:
-        found = ckpt.latest(run_dir / "checkpoints")
-        if found is not None:
-            _record_config_change(run_dir, config, int(ckpt.read_meta(found)["iteration"]))
-
     layout = ppo_lib.Layout.of(config.ppo, jax.device_count(), jax.local_device_count())
     starts = [b for b in train_config.stage_iterations(config, layout.steps_per_iteration)
               if b < layout.iterations]
-    left = stop_after
+    left, record = stop_after, resume
     with loop_lib.StopRequest() as stop:
         while True:
             start, iteration, more = _segment(config, run_dir, layout, resume, progress, starts,
-                                              left, stop, lead)
-            resume = True                 # the next segment reads this one's last checkpoint
+                                              left, stop, lead, record)
+            resume, record = True, False  # the next segment reads this one's last checkpoint
             left = None if left is None else left - (iteration - start)
             if not more:
                 return RunResult(run_dir, iteration, iteration >= layout.iterations)
 
 
 def _segment(config, run_dir: Path, layout, resume: bool, progress: bool, starts: list[int],
-             stop_after: int | None, stop, lead: bool) -> tuple[int, int, bool]:
+             stop_after: int | None, stop, lead: bool,
+             record: bool = False) -> tuple[int, int, bool]:
     """Trains from the run's newest checkpoint (or from scratch) to the next stage's start or
-    the run's end, on the config of that stretch (`train_config.staged`). Returns the first
-    and last iteration, and whether the next stage is to follow (not stopped, not the end)."""
+    the run's end, on the config of that stretch (`train_config.staged`). With `record` (a
+    resume's first segment), a config the checkpoint resumed under becomes the run's
+    (`_record_config_change`). Returns the first and last iteration, and whether the next
+    stage is to follow (not stopped, not the end)."""
     key = jax.random.PRNGKey(config.seed)
     found = ckpt.latest(run_dir / "checkpoints") if resume else None
     if resume and found is None:
@@ -151,10 +157,13 @@ def _segment(config, run_dir: Path, layout, resume: bool, progress: bool, starts
     algo = ppo_lib.PPO(env, stage.ppo, layout)
     carry = algo.init(key, jax.process_index())
     meta = {"task": stage.task, "observation_size": env.observation_size,
+            "observation_layout": [list(p) for p in env.observation_layout()],
             "action_size": env.action_size, "num_envs": stage.ppo.num_envs,
             "backend": stage.backend, "num_devices": layout.num_devices}
     if found is not None:
-        carry, at = _resume(found, algo, carry, meta)
+        carry, at = _resume(found, algo, carry, meta, ckpt.Observed.of(env.task))
+        if record and lead:           # only once the checkpoint took the config
+            _record_config_change(run_dir, config, at)
 
     hook = progress_lib.Progress(
         run_dir, lead, at, layout.iterations, layout.steps_per_iteration,
@@ -199,10 +208,11 @@ def _run_dir(config, run_dir: Path | None, resume: bool, lead: bool) -> Path:
     return run_dir
 
 
-def _resume(found: Path, algo, carry, meta: dict):
-    """The carry and iteration of checkpoint `found`, placed on the devices."""
+def _resume(found: Path, algo, carry, meta: dict, observation):
+    """The carry and iteration of checkpoint `found`, placed on the devices; one that observed
+    less resumes grown (`ckpt.Observed`)."""
     carry, saved = ckpt.load(found, loop_lib.local(carry), expect=meta,
-                             process_index=jax.process_index())
+                             process_index=jax.process_index(), observation=observation)
     return algo.place(carry), saved["iteration"]
 
 
