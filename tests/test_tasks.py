@@ -1142,3 +1142,26 @@ def test_the_deck_term_pays_a_steady_ride_not_a_speed_that_swings_about_the_same
     with pytest.raises(ValueError, match="deck_tracking_average_s"):
         tasks.make("skate", _quiet("skate", reward={**_quiet("skate").reward.to_dict(),
                                                     "deck_tracking_average_s": -1.0}))
+
+
+def test_noslip_iterations_reach_the_task_and_deploy_models_and_mjx_refuses_them():
+    """`env.noslip_iterations` sets MuJoCo's noslip post-processor in the task's model and in
+    deploy-sim's; MJX has none and would step without it, so it refuses; a bad count is named."""
+    from skaterl.deploy import policy, sim2sim
+
+    config = tasks.default_config("skate")
+    assert config.noslip_iterations == 0
+    config.noslip_iterations = 10
+    assert tasks.make("skate", config, backend="cpu").model.opt.noslip_iterations == 10
+    with pytest.raises(ValueError, match="noslip_iterations = 10: the mjx backend has no "
+                                         "noslip solver"):
+        tasks.make("skate", config, backend="mjx")
+    shipped = policy.load(None)
+    assert sim2sim.Runner(shipped, sim_dt=0.005).model.opt.noslip_iterations == 0
+    meta = {**shipped.meta, "env_config": {**shipped.meta["env_config"],
+                                           "noslip_iterations": 10}}
+    runner = sim2sim.Runner(dataclasses.replace(shipped, meta=meta), sim_dt=0.005)
+    assert runner.model.opt.noslip_iterations == 10
+    config.noslip_iterations = -1
+    with pytest.raises(ValueError, match=r"config noslip_iterations = -1: must be a whole number"):
+        tasks.make("skate", config, backend="cpu")

@@ -91,6 +91,7 @@ class Runner:
         self.model = copy.deepcopy(scenes.load(task.scene).model)
         self.model.opt.timestep = self.sim_dt
         task_config.set_servo_force_limits(self.model, self.config)
+        task_config.set_solver_options(self.model, self.config)
         task.configure_model(self.model, self.config)
         self.data = mujoco.MjData(self.model)
         m = self.model

@@ -72,6 +72,10 @@ def make_backend(name: str, model: mujoco.MjModel, n_substeps: int, **options) -
                 f"{', '.join(available_backends())}")
         from skaterl.sim.mjx_backend import WarpBackend
         return WarpBackend(model, n_substeps, **options)
+    if model.opt.noslip_iterations > 0:      # MJX steps on without it, silently
+        raise ValueError(f"noslip_iterations = {model.opt.noslip_iterations}: the mjx backend has "
+                         "no noslip solver; use 0 (env.noslip_iterations) or the cpu or warp "
+                         "backend")
     from skaterl.sim.mjx_backend import MjxBackend
     return MjxBackend(model, n_substeps, **options)
 

@@ -59,6 +59,7 @@ class LeggedTask(Env):
         model = copy.deepcopy(scene.model)
         model.opt.timestep = config.sim_dt
         task_config.set_servo_force_limits(model, config)
+        task_config.set_solver_options(model, config)
         task.configure_model(model, config)
         self.model = model
         self.physics = sim.make_backend(backend, model, task_config.n_substeps(config),

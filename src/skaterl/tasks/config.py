@@ -24,6 +24,12 @@ def base_config() -> ml_collections.ConfigDict:
     return ml_collections.ConfigDict({
         "ctrl_dt": 0.02,             # s, 50 Hz control (Barkour)
         "sim_dt": scene.SIM_DT,      # s, 4 physics steps per control step (models/scene.py)
+        # MuJoCo's noslip post-processor (opt.noslip_iterations; 0: off). Its soft friction
+        # lets a loaded sole creep under a steady sideways force: s32's deck foot creeps
+        # ~4.5 mm/s across the grip tape at 0.2 m/s, 9 cm in 20 s, and off the deck; with 10
+        # iterations 1 cm (docs/reward_audit.md, "The creep is MuJoCo's soft friction"). The
+        # cpu and warp backends have it, mjx does not (refused). ~25 % more per physics step.
+        "noslip_iterations": 0,
         "episode_length": 1000,      # control steps = 20 s (Barkour)
         "action_scale": 0.3,         # rad per unit action around the default pose (Barkour)
         # × action_scale per leg joint, in the joints' order (hip yaw, hip roll, hip pitch,
@@ -178,6 +184,12 @@ def set_servo_force_limits(model, config) -> None:
         model.actuator(name.removesuffix("_joint")).forcerange[:] = (-effort, effort)
 
 
+def set_solver_options(model, config) -> None:
+    """Sets a compiled MjModel's solver options the config holds (`noslip_iterations`; the
+    task's model and deploy-sim's alike)."""
+    model.opt.noslip_iterations = config.noslip_iterations
+
+
 def fail(key: str, value, allowed: str):
     raise ValueError(f"config {key} = {value!r}: {allowed}")
 
@@ -207,6 +219,9 @@ def action_scales(config) -> np.ndarray:
 def validate(config, reward_terms: tuple[str, ...]) -> None:
     """Raises one ValueError naming the first bad key, its value and what is allowed."""
     n_substeps(config)
+    if not (isinstance(config.noslip_iterations, int) and config.noslip_iterations >= 0):
+        fail("noslip_iterations", config.noslip_iterations,
+             "must be a whole number ≥ 0 of noslip iterations (0: off)")
     if not (isinstance(config.episode_length, int) and config.episode_length > 0):
         fail("episode_length", config.episode_length, "must be a positive integer of steps")
     if not config.action_scale > 0:
@@ -324,6 +339,7 @@ PREDATED = {
     "deck_foot_ahead": 0.08,         # before: the right foot over the front bolts
     "privileged_critic": False,      # before: the critic reads the policy's observation
     "observe_roll_pitch_rate": False,   # before: the gyro's yaw rate alone observed
+    "noslip_iterations": 0,          # before: MuJoCo's soft friction alone
     "reward.scales.right_foot_placement_tracking": 0.0,   # before the term: not scored
     "reward.right_foot_placement_sigma": 0.0009,   # its kernel's width (unused at scale 0)
 }
