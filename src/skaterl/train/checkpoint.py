@@ -195,13 +195,11 @@ def _widened(name: str, got: np.ndarray, want, observed: tuple[int, int],
             else -1 if name.endswith(PRIVILEGED_INPUTS) else None)
     if axis is None or got.ndim != len(shape) or got.ndim < -axis:
         return got
-    axis += got.ndim
-    if (got.shape[:axis] != shape[:axis] or got.shape[axis + 1:] != shape[axis + 1:]
-            or got.shape[axis] >= shape[axis]):
+    at = axis + got.ndim
+    if (got.shape[:at] != shape[:at] or got.shape[at + 1:] != shape[at + 1:]
+            or got.shape[at] >= shape[at]):
         return got
-    pad = [(0, 0)] * got.ndim
-    pad[axis] = (0, shape[axis] - got.shape[axis])
-    return np.pad(got, pad)
+    return _insert(got, axis, got.shape[at], shape[at] - got.shape[at], 0.0)
 
 
 def _observed(path: Path, meta: dict, observation: Observed | None) -> tuple[int, int]:
