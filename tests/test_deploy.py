@@ -17,6 +17,8 @@ from skaterl import tasks
 from skaterl.cli import main as cli_main
 from skaterl.deploy import export, policy, sim2sim
 from skaterl.eval import evaluate
+from skaterl.models import scene
+from skaterl.specs import skateboard as board
 from skaterl.tasks import config as task_config
 from skaterl.tasks import gait, metrics
 from skaterl.train import checkpoint as ckpt
@@ -132,7 +134,7 @@ def test_the_shipped_skater_stays_up_pushes_on_the_clock_and_rolls_the_board():
     stays up, its left foot follows the clock, in the air most of each swing and down about
     once a cycle, and the board rolls at the commanded speed ± 0.15 m/s."""
     shipped = policy.load(None)
-    assert shipped.meta["provenance"]["run"] == "skate-s27"
+    assert shipped.meta["provenance"]["run"] == "skate-s33"
     rows = evaluate.evaluate(shipped, speeds=(0.2, 0.6), episodes=4, seconds=8.0)["rows"]
     for speed, row in rows.items():
         assert row["survival_rate"] == 1.0
@@ -285,6 +287,20 @@ def test_eval_on_stiff_trucks_scales_their_stiffness_and_damping_and_keeps_the_w
                                4.0 * env.model.jnt_stiffness[index.truck_joints], rtol=1e-6)
     np.testing.assert_allclose(np.asarray(params["dof_damping"])[index.truck_dofs],
                                4.0 * env.model.dof_damping[index.truck_dofs], rtol=1e-6)
+
+
+def test_eval_scales_the_wheels_rolling_resistance_and_keeps_the_rest_nominal():
+    """`--rolling 1.6`: the wheels' rolling resistance (friction loss on their spin hinges) at
+    training's top draw, the ground, the soles and the grip tape at their nominal μ."""
+    env, _, _, _, _ = evaluate.run_batch(policy.load(None), (0.4,), 1, 0.04, {"rolling": 1.6})
+    index, params = env._randomize_index, jax.jit(env.reset)(jax.random.PRNGKey(0)).info["params"]
+    wheels = index.wheel_dofs
+    assert wheels.size == 4
+    np.testing.assert_allclose(np.asarray(params["dof_frictionloss"])[wheels],
+                               1.6 * env.model.dof_frictionloss[wheels], rtol=1e-6)
+    friction = np.asarray(params["geom_friction"])[:, 0]
+    assert friction[index.floor_geom] == pytest.approx(scene.FLOOR_FRICTION)
+    assert friction[index.deck_geom] == pytest.approx(board.DEFAULT.grip_tape_friction)
 
 
 def test_eval_holds_a_share_of_the_policys_own_training_assist_on_the_real_trucks():

@@ -58,3 +58,22 @@ def test_a_trailing_run_counts_back_from_each_worlds_last_live_step():
                       [1, 1, 0, 0, 0, 0]], float)
     # steps after the last live one do not count, held or not
     assert metrics.trailing_run(flags, alive).tolist() == [3, 6, 1, 0]
+
+
+def test_a_speed_that_swings_within_each_cycle_misses_at_each_step_but_not_over_a_cycle():
+    """The deck 0.1 m/s over the command through each 0.75 s push and 0.075 under it through
+    the 1.0 s swing: its mean is the command, and the trailing cycle mean says so. The same
+    swing 0.05 m/s faster misses the command by less at each step, and by 0.05 over a cycle."""
+    period, steps = 87, 87 * 6
+    t = np.arange(steps) % period
+    speed = np.where(t < 37, 0.7, 0.525)[None] + np.array([[0.0], [0.05]])
+    command = np.full_like(speed, 0.6)
+    cycle = metrics.trailing_mean(speed, period)
+    after = metrics.after_first_cycle(np.ones_like(speed), DT, period * DT)
+    assert metrics.per_world_mean(np.abs(speed - command), after) == pytest.approx(
+        [0.0856, 0.0782], abs=1e-3)
+    assert metrics.per_world_mean(np.abs(cycle - command), after) == pytest.approx(
+        [0.0006, 0.0494], abs=1e-3)
+    # the start: the mean of the steps there are
+    assert metrics.trailing_mean(np.array([[1.0, 3.0, 5.0, 7.0]]), 2).tolist() == [
+        [1.0, 2.0, 4.0, 6.0]]

@@ -1156,12 +1156,17 @@ def test_noslip_iterations_reach_the_task_and_deploy_models_and_mjx_refuses_them
     with pytest.raises(ValueError, match="noslip_iterations = 10: the mjx backend has no "
                                          "noslip solver"):
         tasks.make("skate", config, backend="mjx")
-    shipped = policy.load(None)
-    assert sim2sim.Runner(shipped, sim_dt=0.005).model.opt.noslip_iterations == 0
-    meta = {**shipped.meta, "env_config": {**shipped.meta["env_config"],
-                                           "noslip_iterations": 10}}
-    runner = sim2sim.Runner(dataclasses.replace(shipped, meta=meta), sim_dt=0.005)
-    assert runner.model.opt.noslip_iterations == 10
+    shipped = policy.load(None)           # trained with it on, as the policy's config says
+    assert shipped.meta["env_config"]["noslip_iterations"] == 10
+    assert sim2sim.Runner(shipped, sim_dt=0.005).model.opt.noslip_iterations == 10
+    for saved in (0, None):                 # off, or saved before the key: MuJoCo's default
+        env_config = {**shipped.meta["env_config"], "noslip_iterations": saved}
+        if saved is None:
+            del env_config["noslip_iterations"]
+        runner = sim2sim.Runner(dataclasses.replace(shipped, meta={**shipped.meta,
+                                                                   "env_config": env_config}),
+                                sim_dt=0.005)
+        assert runner.model.opt.noslip_iterations == 0
     config.noslip_iterations = -1
     with pytest.raises(ValueError, match=r"config noslip_iterations = -1: must be a whole number"):
         tasks.make("skate", config, backend="cpu")

@@ -304,7 +304,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=BACKENDS, default="cpu")
     p.add_argument("--seed", type=INDEX, default=0)
     p.add_argument("--friction", type=POSITIVE, default=None, help="ground μ")
-    p.add_argument("--grip", type=POSITIVE, default=None, help="grip-tape μ")
+    p.add_argument("--grip", type=POSITIVE, default=None,
+                   help="grip-tape μ (MuJoCo takes the larger of it and the sole's, which "
+                        "--friction sets)")
+    p.add_argument("--rolling", type=FACTOR, default=None,
+                   help="× the wheels' rolling resistance")
     p.add_argument("--board-mass", type=FACTOR, default=None, help="× board mass")
     p.add_argument("--truck-stiffness", type=FACTOR, default=None, help="× truck stiffness")
     p.add_argument("--stiff-trucks", type=FACTOR, default=None,

@@ -113,7 +113,7 @@ def ride_metrics(course: Course, records: dict, alive: np.ndarray, terminated: n
         total = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=-1)))
         errors.append(float(np.mean(gap)))
         worst.append(float(np.max(gap)))
-        completed.append(float(arc[-1] / total))
+        completed.append(min(float(arc[-1] / total), 1.0))   # rounding: never past its end
         turning = up & (np.abs(course.turn_rate[:steps]) > 0)
         yaw_error.append(float(np.mean(np.abs(records["deck_yaw_rate"][w, turning]
                                               - course.turn_rate[:steps][turning])))

@@ -5,11 +5,13 @@ each world keeps its speed for the whole episode (no resampling), starts at rest
 at a phase drawn where it can start from rest (`Task.rest_start_phases`: for skate, the first
 0.25 s of the double support) and counts until its first termination. Randomisation, noise
 and shoves are off unless a condition turns one on:
-`friction` (ground μ), `grip` (grip-tape μ), `board_mass` and `truck_stiffness` (scales, as
-training's domain randomisation draws them), `stiff_trucks` (a factor on the trucks' stiffness
-and damping, as the training curriculum's stiff start), `shove` (m/s, every 5–10 s) and
-`assist` (a share of the policy's own training assist, `env.assist`, held: how much of training's
-hand a policy still leans on). Writes eval/metrics.json and the plots.
+`friction` (the ground's μ, and the soles'), `grip` (the grip tape's μ; MuJoCo takes the
+larger of a contact's two, so a grip below the soles' does nothing), `rolling`, `board_mass`
+and `truck_stiffness` (scales of the wheels' rolling resistance, the board's mass and the
+trucks' stiffness, as training's domain randomisation draws them), `stiff_trucks` (a factor on
+the trucks' stiffness and damping, as the training curriculum's stiff start), `shove` (m/s,
+every 5–10 s) and `assist` (a share of the policy's own training assist, `env.assist`, held: how
+much of training's hand a policy still leans on). Writes eval/metrics.json and the plots.
 """
 
 from __future__ import annotations
@@ -66,12 +68,13 @@ def with_conditions(config, conditions: dict) -> ml_collections.ConfigDict:
         raise ValueError(f"unknown eval condition {unknown[0]!r}; choose from "
                          f"{', '.join(EVAL_CONDITIONS)}")
     dr = config.domain_randomization
-    if "friction" in conditions or "grip" in conditions:
+    if {"friction", "grip", "rolling"} & set(conditions):
         dr.friction.enabled = True
         ground = conditions.get("friction", scene.FLOOR_FRICTION)
         grip = conditions.get("grip", board.DEFAULT.grip_tape_friction)
+        rolling = conditions.get("rolling", 1.0)
         dr.friction.ground, dr.friction.grip_tape = (ground, ground), (grip, grip)
-        dr.friction.wheel_rolling_scale = (1.0, 1.0)
+        dr.friction.wheel_rolling_scale = (rolling, rolling)
     for name in ("board_mass", "truck_stiffness"):
         if name in conditions:
             dr[name].enabled = True

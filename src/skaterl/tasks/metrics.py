@@ -70,6 +70,14 @@ def after_first_cycle(alive: np.ndarray, dt: float, gait_period: float) -> np.nd
     return out
 
 
+def trailing_mean(x: np.ndarray, steps: int) -> np.ndarray:
+    """Each step's mean of `x` (worlds, steps) over the `steps` steps that end there (fewer at
+    the start): a push cycle's mean speed, whatever the speed does within the cycle."""
+    total = np.cumsum(x, axis=1)
+    total[:, steps:] = total[:, steps:] - total[:, :-steps]
+    return total / np.minimum(np.arange(1, x.shape[1] + 1), steps)
+
+
 def last(x: np.ndarray, alive: np.ndarray) -> np.ndarray:
     """Each world's value at its last live step."""
     index = np.maximum(alive.sum(axis=1).astype(int) - 1, 0)[:, None]

@@ -166,7 +166,8 @@ class Skate(Task):
     discounting = 0.99
     key_metrics = ("deck_speed_error", "right_foot_on_deck", "left_clock_agreement",
                    "left_air_per_swing_s")
-    table_columns = ("survival_rate", "speed_error_mps", "mean_deck_speed_mps",
+    table_columns = ("survival_rate", "speed_error_mps", "cycle_speed_error_mps",
+                     "mean_deck_speed_mps",
                      "deck_speed_p5_p95_mps", "right_foot_on_deck", "clock_agreement",
                      "pushes_per_cycle", "air_time_per_swing_s", "longest_air_per_swing_s",
                      "heading_drift_deg_per_10m", "slip_distance_m", "right_foot_drift_m",
@@ -658,6 +659,9 @@ class Skate(Task):
         after_push = M.after_first_cycle(alive, dt, period)
         lengths = alive.sum(axis=1).astype(int)
         speed, command = records["deck_speed"], records["command_speed"]
+        # the deck's speed over the last cycle: a push swings it within each cycle (faster in
+        # the push, slower in the swing), which the speed at each step counts as error
+        cycle_speed = M.trailing_mean(speed, int(round(period / dt)))
         on_deck = records["right_foot_on_deck"]
         left, swing = records["left_foot_contact"], records["left_swing"]
         touchdowns = M.touchdowns(left > 0.5, int(round(M.TOUCHDOWN_AIR_TIME / dt))) * alive
@@ -682,6 +686,7 @@ class Skate(Task):
             "episode_s": lengths * dt,
             "mean_deck_speed_mps": M.per_world_mean(speed, after_push),
             "speed_error_mps": M.per_world_mean(np.abs(speed - command), after_push),
+            "cycle_speed_error_mps": M.per_world_mean(np.abs(cycle_speed - command), after_push),
             "clock_agreement": agreement,
             "touchdowns_per_cycle": touchdowns.sum(axis=1) / cycles,
             "air_time_per_swing_s": air,
@@ -721,6 +726,7 @@ class Skate(Task):
                                       for q in (0.05, 0.95)],
             "per_episode": {k: [round(float(x), 4) for x in v] for k, v in per_episode.items()},
             "speed_error_mps": M.masked_mean(np.abs(speed - command), after_push),
+            "cycle_speed_error_mps": M.masked_mean(np.abs(cycle_speed - command), after_push),
             "mean_deck_speed_mps": M.masked_mean(speed, after_push),
             "right_foot_on_deck": M.masked_mean(on_deck, alive),
             "right_foot_flat": M.masked_mean(records["right_foot_flat"], alive),

@@ -63,7 +63,7 @@ def _run(**changes) -> dict:
     return run
 
 
-# The shipped skater's recipe (`resume/skate-s27`, iteration 3037; README, "The shipped
+# The shipped skater's recipe (`resume/skate-s33`, iteration 3969; README, "The shipped
 # policy"), as the cpu preset's skate stages: each is a `--set` the run was resumed with, at the
 # env steps where it was (40,960 a cpu iteration). It starts with training's hand on the CoM
 # (`env.assist`, whole to 6M steps and faded out by 26M) and a critic on the observation alone;
@@ -80,8 +80,13 @@ SKATE_CPU_STAGES = (
     "100147200 env.command.curriculum.adapt=0.0",            # s25: the whole 0.15–1.05 m/s
     # s27: 40 s episodes and the right sole's place paid (docs/reward_audit.md, "Longer rides")
     "114442240 env.episode_length=2000 env.reward.scales.right_foot_placement_tracking=1.0",
+    # s28: shoves up to 0.7 m/s, the servos charged for flipping ("A bang-bang rider")
+    "124395520 env.shoves.speed=(0.1,0.7) env.reward.scales.action_rate=-1.0",
+    "140083200 env.sim_dt=0.002",                            # s31: a 2 ms physics step
+    "148971520 env.observe_roll_pitch_rate=True",            # s32: the gyro's tilt rates
+    "159866880 env.noslip_iterations=10",                    # s33: no creep across the tape
 )
-SKATE_CPU_STEPS = 124_395_520                                # s27's 3037
+SKATE_CPU_STEPS = 162_570_240                                # s33's 3969
 
 
 def make_config(task: str = "skate", preset: str = "cpu",
