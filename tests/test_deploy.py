@@ -183,8 +183,8 @@ def test_deploy_runner_builds_the_tasks_observation_clock_and_metrics_over_5s():
     """5 s of the JAX skate task, 2.5 s under the shipped policy, then toppled by a fixed action;
     after every control step the deploy runner is given the same physics state and builds its
     observation, clock, command and per-step metrics with its own numpy calls of the task's
-    functions, the gyro's roll and pitch rates (`observe_roll_pitch_rate`) included, after the
-    task's own parts (the shipped policy reads those)."""
+    functions, the gyro's roll and pitch rates (`observe_roll_pitch_rate`, which the shipped
+    policy observes) included, after the task's own parts."""
     shipped, config = _parity_setup()
     config.observe_roll_pitch_rate = True
     shipped.meta = {**shipped.meta, "env_config": json.loads(config.to_json())}
@@ -291,7 +291,7 @@ def test_eval_on_stiff_trucks_scales_their_stiffness_and_damping_and_keeps_the_w
 
 def test_eval_scales_the_wheels_rolling_resistance_and_keeps_the_rest_nominal():
     """`--rolling 1.6`: the wheels' rolling resistance (friction loss on their spin hinges) at
-    training's top draw, the ground, the soles and the grip tape at their nominal μ."""
+    training's top draw, the ground and the grip tape at their nominal μ."""
     env, _, _, _, _ = evaluate.run_batch(policy.load(None), (0.4,), 1, 0.04, {"rolling": 1.6})
     index, params = env._randomize_index, jax.jit(env.reset)(jax.random.PRNGKey(0)).info["params"]
     wheels = index.wheel_dofs

@@ -68,8 +68,8 @@ def _skate_terms() -> dict[str, RewardTerm]:
         # (choice) The same creep in shipped 2794: ~4 mm a cycle, so it rides the 20 s of a
         # training episode and falls after 22–30 s at 0.2 m/s with the sole ~0.1 m out (40 s
         # rides: 0 / 0 / 44 / 6 / 0 % survive at 0.2…1.0 m/s). The kernel pays the place itself,
-        # steepest at σ^½/√2 ≈ 2 cm out; off by default, on in the cpu preset's last stage (s27:
-        # 100 % of 40 s rides at 0.2–0.8 m/s; docs/reward_audit.md, "Longer rides").
+        # steepest at σ^½/√2 ≈ 2 cm out; off by default, on in the cpu preset from s27's stage on
+        # (100 % of 40 s rides at 0.2–0.8 m/s; docs/reward_audit.md, "Longer rides").
         "right_foot_placement_tracking": RewardTerm(R.right_foot_placement_tracking, 0.0,
                                                     lambda s: (
             frames.in_deck_frame(s.readings.sole_pos[1], s.readings.task["deck_pos"],
