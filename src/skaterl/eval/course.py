@@ -74,6 +74,12 @@ def make(name: str, speed: float = 0.8, radius: float = 2.0, dt: float = 0.02,
     return Course(name, dt, np.full(len(turn_rate), speed, np.float32), turn_rate)
 
 
+def arc_length(path: np.ndarray) -> np.ndarray:
+    """(n,) m of arc length along the polyline `path` (n, 2) at each of its points."""
+    length = np.maximum(np.sum(np.diff(path, axis=0) ** 2, axis=-1), 1e-12)
+    return np.concatenate([[0.0], np.cumsum(np.sqrt(length))])
+
+
 def follow_path(path: np.ndarray, points: np.ndarray, window: float = FOLLOW_WINDOW_M):
     """(distance m, arc length m along `path`) of each of a ride's `points` (t, 2) to the
     nearest point of the polyline `path` (n, 2) within `window` m of arc length of where the
@@ -81,7 +87,7 @@ def follow_path(path: np.ndarray, points: np.ndarray, window: float = FOLLOW_WIN
     so a figure-eight's crossing or a cut across the course is not matched to another part."""
     seg = np.diff(path, axis=0)
     length = np.maximum(np.sum(seg ** 2, axis=-1), 1e-12)
-    arc = np.concatenate([[0.0], np.cumsum(np.sqrt(length))])
+    arc = arc_length(path)
     gaps, arcs, here = np.empty(len(points)), np.empty(len(points)), 0.0
     for i, point in enumerate(points):
         lo = max(0, int(np.searchsorted(arc, here - window)) - 1)
@@ -110,10 +116,10 @@ def ride_metrics(course: Course, records: dict, alive: np.ndarray, terminated: n
         paths.append(path)
         xy = np.stack([records["deck_x"][w, up], records["deck_y"][w, up]], axis=-1)
         gap, arc = follow_path(path, xy)
-        total = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=-1)))
+        total = float(arc_length(path)[-1])   # the arc `follow_path` measures along
         errors.append(float(np.mean(gap)))
         worst.append(float(np.max(gap)))
-        completed.append(min(float(arc[-1] / total), 1.0))   # rounding: never past its end
+        completed.append(float(arc[-1] / total))
         turning = up & (np.abs(course.turn_rate[:steps]) > 0)
         yaw_error.append(float(np.mean(np.abs(records["deck_yaw_rate"][w, turning]
                                               - course.turn_rate[:steps][turning])))
