@@ -52,6 +52,27 @@ def test_a_checkpoint_resumes_after_the_task_added_or_dropped_episode_state(tmp_
     assert "old" not in tree.env_state.info
 
 
+def test_a_trailing_window_resized_by_the_config_keeps_its_newest_entries(tmp_path):
+    """`reward.deck_tracking_average_s` set anew on a resume: the deck's velocity window, newest
+    first, is cut to the new length or grown with episode-start (template) entries at its old
+    end; the same entry under another name is refused as any resized leaf is."""
+    history = jnp.arange(8.0, dtype=jnp.float32).reshape(1, 4, 2) + 1
+    ckpt.save(tmp_path, 5, _carry({}, info={"deck_velocity_history": history}),
+              {"task": "skate"})
+    for length in (1, 4, 6):
+        fresh = {"deck_velocity_history": jnp.full((1, length, 2), -1.0, jnp.float32)}
+        tree, _ = ckpt.load(tmp_path / "00000005", _carry({}, info=fresh), {"task": "skate"})
+        got = np.asarray(tree.env_state.info["deck_velocity_history"])
+        kept = min(length, 4)
+        np.testing.assert_array_equal(got[:, :kept], np.asarray(history)[:, :kept])
+        assert got.shape == (1, length, 2) and np.all(got[:, kept:] == -1.0)
+    ckpt.save(tmp_path, 6, _carry({}, info={"other_history": history}), {"task": "skate"})
+    with pytest.raises(ckpt.CheckpointError, match=r"other_history'\] is float32\[1, 4, 2\]"):
+        ckpt.load(tmp_path / "00000006",
+                  _carry({}, info={"other_history": jnp.zeros((1, 2, 2), jnp.float32)}),
+                  {"task": "skate"})
+
+
 def test_any_other_layout_change_is_a_clear_error(tmp_path):
     ckpt.save(tmp_path, 1, _carry({"speed": 1.5}), {"task": "skate"})
     with pytest.raises(ckpt.CheckpointError, match="obs is float32"):

@@ -123,6 +123,13 @@ CRITIC_FIRST_LAYER = "value['params']['hidden_0']['kernel']"
 PRIVILEGED_INPUTS = ".env_state.info['privileged']"
 
 
+# Trailing windows in the episode state, newest entry first along the given axis, whose length
+# a config sets (`reward.deck_tracking_average_s`): a run resumed with another length keeps the
+# newest entries that fit, and a longer window's older end starts as the template's (episode
+# start) entries.
+WINDOWS = {".env_state.info['deck_velocity_history']": -2}
+
+
 # The policy's observation, grown at its end (a run resumed with `observe_roll_pitch_rate`
 # turned on): the new inputs enter both networks' first layers at zero weight (the critic's
 # rows go after the observation's, before its privileged inputs), so the actor acts and the
@@ -202,6 +209,22 @@ def _widened(name: str, got: np.ndarray, want, observed: tuple[int, int],
     return _insert(got, axis, got.shape[at], shape[at] - got.shape[at], 0.0)
 
 
+def _rewindowed(name: str, got: np.ndarray, want) -> np.ndarray:
+    """`got` cut or grown along a trailing window's axis (`WINDOWS`) to `want`'s length, the
+    newest entries kept and any older ones added from `want`; else `got`."""
+    axis = next((a for ending, a in WINDOWS.items() if name.endswith(ending)), None)
+    shape = tuple(np.shape(want))
+    if axis is None or got.ndim != len(shape) or got.ndim < -axis:
+        return got
+    at = axis + got.ndim
+    if got.shape[:at] != shape[:at] or got.shape[at + 1:] != shape[at + 1:]:
+        return got
+    index = (slice(None),) * at
+    kept = got[index + (slice(None, shape[at]),)]
+    older = np.asarray(want)[index + (slice(kept.shape[at], None),)].astype(got.dtype)
+    return np.concatenate([kept, older], axis=at)
+
+
 def _observed(path: Path, meta: dict, observation: Observed | None) -> tuple[int, int]:
     """(saved, new) observation sizes. The saved layout must begin the new one; a checkpoint
     that recorded none must have observed the task's own parts and some of the added ones."""
@@ -276,7 +299,9 @@ def load(path: Path, template, expect: dict, process_index: int = 0,
                       if observed[1] > observed[0] else None)
             # A per-step output or episode state the checkpoint predates starts as the
             # template's value.
-            arrays = [_widened(name, data[f"leaf_{saved[name]:05d}"], want, observed, starts)
+            # A trailing window whose length the run changed is cut or grown.
+            arrays = [_rewindowed(name, _widened(name, data[f"leaf_{saved[name]:05d}"], want,
+                                                 observed, starts), want)
                       if name in saved else np.asarray(want)
                       for name, want in zip(paths, leaves)]
     except FileNotFoundError:
