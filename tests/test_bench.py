@@ -76,3 +76,30 @@ def test_small_batches_are_timed_over_enough_physics_steps():
     assert backends.timed_control_steps(64, 5, 10) == 79         # 25,280 physics steps
     assert backends.timed_control_steps(1024, 5, 10) == 10       # 51,200 already
     assert backends.timed_control_steps(4, 5, 2, min_physics_steps=0) == 2
+
+
+def test_the_edges_bench_rides_each_training_range_at_its_bounds_and_a_little_past():
+    """`bench/edges.py` reads the ranges from the policy's config: both bounds, then a share of
+    the width beyond each (rounded to 0.1), a grip below its range with the ground at its low
+    bound, a range not randomised left out, and the shoves at 0.3, 0.5 and training's top."""
+    import sys
+    sys.path.insert(0, str(pathlib.Path(__file__).parents[1] / "bench"))
+    import edges
+
+    from skaterl import tasks
+    config = tasks.default_config("skate").to_dict()
+    dr = config["domain_randomization"]
+    dr["friction"].update(ground=(0.5, 1.2), grip_tape=(1.0, 2.0), wheel_rolling_scale=(0.8, 1.6))
+    dr["board_mass"].update(enabled=True, scale=(0.8, 1.2))
+    dr["truck_stiffness"]["enabled"] = False
+    config["shoves"].update(enabled=True, speed=(0.1, 0.7))
+    rows = edges.edge_conditions(config, (0.15, 0.25))
+    assert rows[:4] == [{"friction": 0.5}, {"friction": 1.2}, {"friction": 0.4},
+                        {"friction": 1.4}]
+    assert {"grip": 0.9, "friction": 0.5} in rows and {"grip": 1.0} in rows
+    assert {"board_mass": 0.7} in rows and {"board_mass": 1.3} in rows
+    assert not any("truck_stiffness" in r for r in rows)
+    assert rows[-3:] == [{"shove": 0.3}, {"shove": 0.5}, {"shove": 0.7}]
+    assert edges.label({"grip": 0.9, "friction": 0.5}) == "--grip 0.9 --friction 0.5"
+    assert [r for r in edges.edge_conditions(config, (0.15, 0.25), ["rolling"])] == [
+        {"rolling": 0.8}, {"rolling": 1.6}, {"rolling": 0.7}, {"rolling": 1.8}]
