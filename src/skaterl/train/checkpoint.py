@@ -298,8 +298,7 @@ def load(path: Path, template, expect: dict, process_index: int = 0,
             starts = (_observation_starts(data, saved, observation, observed)
                       if observed[1] > observed[0] else None)
             # A per-step output or episode state the checkpoint predates starts as the
-            # template's value.
-            # A trailing window whose length the run changed is cut or grown.
+            # template's value; a trailing window whose length the run changed is cut or grown.
             arrays = [_rewindowed(name, _widened(name, data[f"leaf_{saved[name]:05d}"], want,
                                                  observed, starts), want)
                       if name in saved else np.asarray(want)
