@@ -74,7 +74,10 @@ def main() -> None:
                         choices=sorted(RANGES) + ["shove"], help="these conditions alone")
     parser.add_argument("--out", type=Path, default=None, help="JSON of every row")
     args = parser.parse_args()
-    pol = policies.load(args.policy)
+    try:
+        pol = policies.load(args.policy)
+    except policies.PolicyError as e:
+        parser.error(str(e))
     if pol.meta["task"] != "skate":
         parser.error(f"{args.policy}: a {pol.meta['task']} policy; the edges are the skate "
                      "task's")
