@@ -14,8 +14,9 @@ each cell sees the whole push and the whole swing.
 The capture point (a linear inverted pendulum's, x + v/ω, ω = √(g/h) with h the CoM's height
 over the deck) says how far beside its place the CoM must come to rest: a sideways shove of
 v moves it by v/ω. A shove to the right, with the left foot up or behind, has only the deck foot
-to stop it on; it can no longer be held once v/ω passes the sole's outside edge (ω and that
-margin, measured on the ride, are printed).
+to stop it on; it can no longer be held once v/ω passes the right wheels' line (ω and that
+margin, measured on the ride, are printed); one to the left, past the left wheels' line, needs
+the push foot down on the ground (or the board turned under the CoM).
 """
 
 from __future__ import annotations
@@ -108,13 +109,18 @@ def main() -> None:
     height = np.median([com_height(env.model, q) for q in qpos[before]])
     omega = np.sqrt(GRAVITY / height)
     beside = records["com_beside_deck"][np.arange(n), shove_step]
-    margin = float(np.median(beside[before])) + board.DEFAULT.track / 2
+    phase = records["phase"][np.arange(n), shove_step]
+    swing = before & (phase * cycle >= config.gait.double_support)
+    where = float(np.median(beside[swing if swing.any() else before]))   # + left of the line
+    right, left = board.DEFAULT.track / 2 + where, board.DEFAULT.track / 2 - where
     print(f"CoM {height:.2f} m over the deck: ω {omega:.2f} /s; a sideways shove of v moves "
           f"the capture point v/ω: " + ", ".join(f"{v:.1f} m/s {v / omega:.3f} m"
                                                    for v in args.sizes)
-          + f". The CoM is {margin:.3f} m inside the line of the right wheels (median), the "
-          f"edge the board tips over: a shove to the right past {margin * omega:.2f} m/s "
-          "cannot be held on the deck alone")
+          + f". In the swing (median) the CoM stands {where:+.3f} m beside the deck's line (+ "
+          f"left): {right:.3f} m inside the right wheels' line and {left:.3f} m inside the "
+          f"left's, the edges the board tips over. With the left foot up, a shove to the right "
+          f"past {right * omega:.2f} m/s cannot be held on the deck alone; one to the left past "
+          f"{left * omega:.2f} m/s takes a step onto the ground (or a turn under the CoM)")
     header = " ".join(f"{(np.degrees(a) + 180) % 360 - 180:+5.0f}°" for a in angles)
     for s in args.speeds:
         for v in args.sizes:
@@ -124,7 +130,6 @@ def main() -> None:
                 row.append(f"{up[cell].mean():6.2f}" if cell.any() else "     –")
             print(f"{s:.2f} m/s, shove {v:.2f} m/s | {header}\n{'':22}| {' '.join(row)}")
     # by when in the cycle the shove came, all directions together (the swing: from 0.75 s)
-    phase = records["phase"][np.arange(n), shove_step]
     when = np.floor(phase * args.phases).astype(int) % args.phases
     at = [(k + 0.5) / args.phases * cycle for k in range(args.phases)]
     print("\nby when in the cycle the shove came (s after the double support began, bins of "

@@ -375,6 +375,42 @@ def test_just_after_a_shove_the_clock_lets_the_swinging_foot_be():
     np.testing.assert_array_equal(asked[~free, 1], held[~free, 1])
 
 
+@pytest.mark.parametrize("task, turn", [
+    ("skate", {"heading.turn_rate": (0.3, 0.3), "heading.hold_share": 0.0}),
+    ("walk", {"command.yaw_rate": (0.4, 0.4), "command.zero_probability": 0.0})])
+def test_just_after_a_shove_the_yaw_rate_terms_let_the_rider_turn(task, turn):
+    """`shoves.free_yaw_s`: for that long after each shove the yaw-rate terms (skate's on the
+    deck and the base's) pay in full whatever the turn (a skater steers under its CoM);
+    outside it they are what they are without the key, and no other term changes."""
+    def run(free):
+        config = _quiet(task)
+        config.shoves.update(enabled=True, interval=(0.2, 0.2), speed=(0.0, 0.0),
+                             free_yaw_s=free)
+        for dotted, value in turn.items():         # a turn the still rider does not make
+            task_config.set_dotted(config, dotted, value)
+        env = tasks.make(task, config)
+        state, ages, terms = env.reset(jax.random.PRNGKey(2)), [], []
+        for _ in range(24):
+            state = env.step(state, jnp.zeros(12))
+            ages.append(int(state.info["shove_age"]))
+            terms.append({k: float(v) for k, v in state.metrics.items()
+                          if k.startswith("reward/")})
+        return np.array(ages), {k: np.array([t[k] for t in terms]) for k in terms[0]}
+
+    (ages, held), (_, freed) = run(0.0), run(0.1)
+    free = ages < 5                                               # 5 steps from each shove
+    assert free.sum() == 10
+    yaw = [k for k in held if k.endswith("yaw_rate_tracking")]
+    assert len(yaw) == (2 if task == "skate" else 1)
+    for k in yaw:
+        full = freed[k][free].max()
+        np.testing.assert_allclose(freed[k][free], full, rtol=1e-6)     # paid in full
+        assert full > 0 and np.any(held[k][free] < 0.9 * full)        # held: charged
+        np.testing.assert_array_equal(freed[k][~free], held[k][~free])
+    for k in set(held) - set(yaw):
+        np.testing.assert_array_equal(freed[k], held[k])          # every other term alike
+
+
 def test_shoves_change_the_base_velocity_when_switched_on():
     config = _quiet("walk")
     config.shoves.enabled = True
@@ -409,6 +445,7 @@ def test_shoves_change_the_base_velocity_when_switched_on():
     ({"heading.hold_share": 1.5}, r"heading.hold_share = 1.5: must be in \[0, 1\]"),
     ({"shoves.free_foot_indicator": 0.5}, r"shoves.free_foot_indicator = 0.5: must be in "
                                            r"\[−1, 0\]"),
+    ({"shoves.free_yaw_s": -1.0}, r"shoves.free_yaw_s = -1.0: must be ≥ 0 s"),
 ])
 def test_bad_config_values_are_refused_by_name(change, message):
     config = tasks.default_config("skate")

@@ -144,7 +144,10 @@ def base_config() -> ml_collections.ConfigDict:
                    "free_foot_s": 0.0,
                    # the swing indicator the foot is scored with then: 0 lets it be, −1 scores
                    # it as in stance (the clock asks for the catch step), in [−1, 0]
-                   "free_foot_indicator": 0.0},
+                   "free_foot_indicator": 0.0,
+                   # s after a shove in which the yaw-rate terms pay in full whatever the turn,
+                   # so the rider may steer under its CoM, as a skater does (0: they hold)
+                   "free_yaw_s": 0.0},
         "domain_randomization": {
             "friction": {"enabled": True,
                          "ground": (0.5, 1.2),             # μ floor and soles (Playground 0.4–1.0)
@@ -301,6 +304,8 @@ def validate(config, reward_terms: tuple[str, ...]) -> None:
         fail("shoves.interval", config.shoves.interval, "must be at least one control step")
     if not config.shoves.get("free_foot_s", 0.0) >= 0:
         fail("shoves.free_foot_s", config.shoves.free_foot_s, "must be ≥ 0 s")
+    if not config.shoves.get("free_yaw_s", 0.0) >= 0:
+        fail("shoves.free_yaw_s", config.shoves.free_yaw_s, "must be ≥ 0 s")
     if not -1.0 <= config.shoves.get("free_foot_indicator", 0.0) <= 0.0:
         fail("shoves.free_foot_indicator", config.shoves.free_foot_indicator,
              "must be in [−1, 0] (0: the foot let be, −1: scored as in stance)")

@@ -37,8 +37,8 @@ def _skate_terms() -> dict[str, RewardTerm]:
             s.reward.deck_tracking_sigma)),
         # (choice) as the walking yaw-rate term r2; skateboarding r2
         "deck_yaw_rate_tracking": RewardTerm(R.yaw_rate_tracking, 3.0, lambda s: (
-            s.info["command"][2], s.readings.task["deck_angvel"][2],
-            s.reward.deck_tracking_sigma)),
+            s.yaw_rate_command(s.readings.task["deck_angvel"][2]),
+            s.readings.task["deck_angvel"][2], s.reward.deck_tracking_sigma)),
         # (choice) a 1.0 s swing earns +0.1 per cycle, each tap under 0.1 s costs ~0.08
         # (×dt, at touchdown)
         # (both follow the swing's length: the `reach` window and the swing curriculum)

@@ -129,6 +129,17 @@ class Step:
     def reward(self):
         return self.task.config.reward
 
+    def yaw_rate_command(self, measured):
+        """The yaw rate a yaw-rate term scores `measured` against: the command, or, within
+        `shoves.free_yaw_s` of the last shove, `measured` itself (the term pays in full, so the
+        rider may turn to catch the shove: a skater steers under the CoM)."""
+        command = self.info["command"][2]
+        shoves = self.task.config.shoves
+        steps = round(shoves.get("free_yaw_s", 0.0) / self.task.dt) if shoves.enabled else 0
+        if not steps:
+            return command
+        return frames._jnp().where(self.info["shove_age"] < steps, measured, command)
+
     @functools.cached_property
     def pelvis(self):
         """(rise m, roll rad) the reference motion asks of the pelvis (`Task.pelvis_target`)."""
@@ -146,7 +157,8 @@ def walking_reward_terms() -> dict[str, RewardTerm]:
         "linvel_tracking": RewardTerm(R.linvel_tracking, 3.0, lambda s: (
             s.info["command"][:2], s.readings.com_linvel_heading[:2], s.reward.tracking_sigma)),
         "yaw_rate_tracking": RewardTerm(R.yaw_rate_tracking, 3.0, lambda s: (
-            s.info["command"][2], s.readings.base_angvel_world[2], s.reward.tracking_sigma)),
+            s.yaw_rate_command(s.readings.base_angvel_world[2]), s.readings.base_angvel_world[2],
+            s.reward.tracking_sigma)),
         "base_vertical_speed": RewardTerm(R.base_vertical_speed, -2.0, lambda s: (
             s.readings.base_linvel_world,)),
         "torso_tilt_rate": RewardTerm(R.torso_tilt_rate, -0.1, lambda s: (
