@@ -100,8 +100,7 @@ class LeggedTask(Env):
         self._training = bool(curriculum_worlds)   # the task's training rules apply
         # A foot the clock lets be just after a shove (`shoves.free_foot_s`): the feet that
         # swing at all (skate's left one).
-        self._free_steps = (int(round(config.shoves.get("free_foot_s", 0.0) / config.ctrl_dt))
-                            if config.shoves.enabled else 0)
+        self._free_steps = task_config.shove_window_steps(config, "free_foot_s")
         self._swings = np.array([self.schedule.window(f) is not None for f in gait.FEET])
         self._free_indicator = float(config.shoves.get("free_foot_indicator", 0.0))
         # The command curriculum (`config.command.curriculum`): a top speed per world.

@@ -193,6 +193,14 @@ def set_solver_options(model, config) -> None:
     model.opt.noslip_iterations = config.noslip_iterations
 
 
+def shove_window_steps(config, key: str) -> int:
+    """Control steps after each shove of the `shoves.<key>` window (`free_foot_s`,
+    `free_yaw_s`); 0 with shoves off or a config that predates the key."""
+    if not config.shoves.enabled:
+        return 0
+    return int(round(config.shoves.get(key, 0.0) / config.ctrl_dt))
+
+
 def fail(key: str, value, allowed: str):
     raise ValueError(f"config {key} = {value!r}: {allowed}")
 

@@ -19,6 +19,7 @@ from typing import Any, Callable
 import numpy as np
 
 from skaterl.specs import reemc
+from skaterl.tasks import config as task_config
 from skaterl.tasks import frames, gait
 from skaterl.tasks.frames import fallen, projected_gravity, roll_pitch_yaw, to_heading
 
@@ -134,8 +135,7 @@ class Step:
         `shoves.free_yaw_s` of the last shove, `measured` itself (the term pays in full, so the
         rider may turn to catch the shove: a skater steers under the CoM)."""
         command = self.info["command"][2]
-        shoves = self.task.config.shoves
-        steps = round(shoves.get("free_yaw_s", 0.0) / self.task.dt) if shoves.enabled else 0
+        steps = task_config.shove_window_steps(self.task.config, "free_yaw_s")
         if not steps:
             return command
         return frames._jnp().where(self.info["shove_age"] < steps, measured, command)
