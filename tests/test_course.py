@@ -2,6 +2,7 @@
 cross-track error and completion of a ride, the refusals, and `skaterl eval --course` and
 `skaterl play --course` end to end."""
 
+import copy
 import dataclasses
 import json
 
@@ -90,6 +91,12 @@ def test_unknown_courses_and_turns_beyond_the_policy_are_refused_by_name():
         courses.check_turns(fast, shipped.meta)
     with pytest.raises(ValueError, match="course speed 3 m/s is outside"):
         courses.check_turns(courses.make("slalom", speed=3.0, radius=20.0), shipped.meta)
+    bounded = copy.deepcopy(shipped.meta)
+    bounded["env_config"]["heading"].update(max_yaw_rate=0.5, min_turn_radius=2.0)
+    with pytest.raises(ValueError, match=r"course figure8 turns on a 1.50 m radius, tighter "
+                                         r"than .* heading.min_turn_radius = 2.0 m"):
+        courses.check_turns(courses.make("figure8", speed=0.6, radius=1.5), bounded)
+    courses.check_turns(courses.make("figure8", speed=0.6, radius=2.0), bounded)
 
 
 def test_eval_course_rides_the_shipped_skater_and_writes_the_row_and_the_path(tmp_path, capsys):

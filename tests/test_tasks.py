@@ -2,6 +2,7 @@
 
 import dataclasses
 import functools
+import math
 
 import jax
 import jax.numpy as jnp
@@ -9,6 +10,7 @@ import numpy as np
 import pytest
 
 from skaterl import tasks
+from skaterl.specs import skateboard as board
 from skaterl.tasks import config as task_config
 from skaterl.tasks import frames, gait
 from skaterl.tasks import rewards as R
@@ -108,6 +110,38 @@ def test_a_joystick_turn_turns_the_heading_target_and_is_fed_forward():
                    -0.3, 0.3)
     np.testing.assert_allclose(state.metrics["yaw_rate_command"], want, atol=1e-5)
     np.testing.assert_array_equal(state.metrics["turn_rate"], turn)
+
+
+def test_a_turn_is_bounded_by_its_radius_and_the_deck_roll_charged_from_its_lean():
+    """`heading.min_turn_radius` holds the yaw-rate command within speed / radius (0.3 rad/s
+    asked at 0.4 m/s over 2 m: 0.2), and `reward.deck_roll_reference` "turn" charges the roll
+    from the lean whose steer makes that turn (the board's own tan σ = tan λ · sin γ, a left
+    turn leaning left), not from level; no other term changes."""
+    def run(reference):
+        config = _quiet("skate")
+        config.heading.update(turn_rate=(0.3, 0.3), hold_share=0.0, target_offset=(0.0, 0.0),
+                              min_turn_radius=2.0)
+        config.command.lin_vel_x = (0.4, 0.4)
+        config.reward.deck_roll_reference = reference
+        env = tasks.make("skate", config)
+        state, terms = env.reset(jax.random.PRNGKey(0)), []
+        for _ in range(3):
+            state = env.step(state, jnp.zeros(12))
+            terms.append({k: float(v) for k, v in state.metrics.items() if k.startswith("reward/")})
+        return env, state, {k: np.array([t[k] for t in terms]) for k in terms[0]}
+
+    (_, _, level), (env, state, turn) = run("level"), run("turn")
+    np.testing.assert_allclose(state.metrics["yaw_rate_command"], 0.2, rtol=1e-6)
+    lean = float(env.task.turn_lean(state.info["command"], jnp))
+    spec = board.DEFAULT
+    assert lean < 0                                   # > 0 is right edge down: it leans left
+    assert spec.steer_angle(-lean) == pytest.approx(math.atan(0.2 * spec.wheelbase / 0.8))
+    scale = tasks.default_config("skate").reward.scales.deck_roll       # < 0: a charge
+    roll = np.sqrt(level["reward/deck_roll"] / (scale * env.dt))      # the deck ~level
+    assert np.all(roll < 0.005)
+    np.testing.assert_allclose(turn["reward/deck_roll"], scale * env.dt * lean ** 2, rtol=0.12)
+    for k in set(level) - {"reward/deck_roll"}:
+        np.testing.assert_array_equal(turn[k], level[k])
 
 
 def _run(env, reset, step, seconds, action=None, seed=0, before=None):
@@ -443,6 +477,9 @@ def test_shoves_change_the_base_velocity_when_switched_on():
     ({"heading.turn_rate": (-0.5, 0.5)}, r"heading.turn_rate = \(-0.5, 0.5\): must lie within "
                                           r"±heading.max_yaw_rate \(0.3 rad/s\)"),
     ({"heading.hold_share": 1.5}, r"heading.hold_share = 1.5: must be in \[0, 1\]"),
+    ({"heading.min_turn_radius": -1.0}, r"heading.min_turn_radius = -1.0: must be ≥ 0 m"),
+    ({"reward.deck_roll_reference": "tilt"}, r"reward.deck_roll_reference = 'tilt': choose "
+                                              r"one of level, turn"),
     ({"shoves.free_foot_indicator": 0.5}, r"shoves.free_foot_indicator = 0.5: must be in "
                                            r"\[−1, 0\]"),
     ({"shoves.free_yaw_s": -1.0}, r"shoves.free_yaw_s = -1.0: must be ≥ 0 s"),

@@ -16,6 +16,7 @@ from passing.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -144,7 +145,8 @@ def ride_metrics(course: Course, records: dict, alive: np.ndarray, terminated: n
 
 def check_turns(course: Course, meta: dict) -> None:
     """ValueError (one line) for a course that turns faster than the policy is ever commanded
-    (its `heading.max_yaw_rate`), or at a speed outside its command range."""
+    (its `heading.max_yaw_rate`) or on a tighter radius (`heading.min_turn_radius`), or at a
+    speed outside its command range."""
     env = meta["env_config"]
     top = env.get("heading", {}).get("max_yaw_rate")
     if top is None:
@@ -156,6 +158,11 @@ def check_turns(course: Course, meta: dict) -> None:
                          f"{course.speed[0] / course.max_turn_rate:.2f} m), beyond the policy's "
                          f"largest yaw-rate command, heading.max_yaw_rate = {top} rad/s: a "
                          f"radius of at least {course.speed[0] / top:.2f} m at this speed")
+    tightest = env["heading"].get("min_turn_radius", 0.0)
+    radius = course.speed[0] / course.max_turn_rate if course.max_turn_rate > 0 else math.inf
+    if radius < tightest - 1e-6:
+        raise ValueError(f"course {course.name} turns on a {radius:.2f} m radius, tighter than "
+                         f"the policy is ever asked for, heading.min_turn_radius = {tightest} m")
     low, high = meta["command"]["lin_vel_x"]
     if not low <= float(course.speed[0]) <= high:
         raise ValueError(f"course speed {course.speed[0]:g} m/s is outside the policy's "

@@ -13,6 +13,8 @@ time. The episode ends on a fall or when the right foot has been off the deck fo
 
 from __future__ import annotations
 
+import math
+
 import ml_collections
 import numpy as np
 
@@ -83,8 +85,11 @@ def _skate_terms() -> dict[str, RewardTerm]:
         # last checkpoints and 2–8°/10 m of drift from 0.4 m/s up (its iteration 1438: 83–92 %
         # of 20 s episodes at 0.2–1.0 m/s; the shipped r10 descends from it); r6, r5 trained as
         # long without it, held 0.19–0.82 and 4–40°/10 m (docs/reward_audit.md, "r6 and r7").
+        # For a turn (`reward.deck_roll_reference` "turn") it charges the roll away from the
+        # lean the trucks steer the commanded yaw rate with (`Skate.turn_lean`), not from level.
         "deck_roll": RewardTerm(R.deck_roll, -100.0, lambda s: (
-            roll_pitch_yaw(s.readings.task["deck_quat"], frames._jnp())[0],)),
+            roll_pitch_yaw(s.readings.task["deck_quat"], frames._jnp())[0]
+            - s.task.turn_lean(s.info["command"], frames._jnp()),)),
         # (choice) Off by default. The shipped r10 stands 58–61 % of its weight on the left foot
         # while it pushes, and its swing touchdowns carry 51–58 %: there the deck slows at
         # 1.3–1.6 m/s², against 0.07–0.17 m/s² with the foot up (0.4 and 0.8 m/s; the force
@@ -154,6 +159,7 @@ WALKING_SCALES = {
 
 
 SWING_SPEED_TOUCHING = ("zero", "over_deck")   # `reward.left_swing_speed_touching`
+DECK_ROLL_REFERENCES = ("level", "turn")          # `reward.deck_roll_reference`
 
 
 class Skate(Task):
@@ -316,7 +322,16 @@ class Skate(Task):
             # feeds that rate forward. (0, 0): every episode holds its heading.
             "turn_rate": (0.0, 0.0),
             "hold_share": 0.0,
+            # m (choice): the yaw-rate command is held within the commanded speed over this
+            # radius, the tightest turn a rider is asked for (0: no bound but `max_yaw_rate`).
+            # A board at 0.2 m/s cannot turn at 0.5 rad/s (0.4 m).
+            "min_turn_radius": 0.0,
         }
+        # What `deck_roll` charges the roll from (choice): "level", or "turn", the lean whose
+        # steer turns the board at the commanded yaw rate at the commanded speed
+        # (`Skate.turn_lean`). A 2 m turn needs ~5° (our trucks' λ = 45°), which "level" charges
+        # like the slow lean creep the term was made for.
+        config.reward.deck_roll_reference = "level"
         # m the right foot's centre stands ahead of the deck's centre at the start (choice):
         # between the trucks, where both axles carry the rider alike and the board holds a
         # CoM ~7 cm beside its line before a wheel lifts, not ~4 cm as from the front bolts
@@ -438,6 +453,12 @@ class Skate(Task):
             task_config.fail("heading.turn_rate", c.heading.turn_rate,
                              f"must lie within ±heading.max_yaw_rate ({c.heading.max_yaw_rate} "
                              "rad/s), the largest yaw rate the policy is commanded")
+        if not c.heading.min_turn_radius >= 0:
+            task_config.fail("heading.min_turn_radius", c.heading.min_turn_radius,
+                             "must be ≥ 0 m (0: no bound)")
+        if c.reward.deck_roll_reference not in DECK_ROLL_REFERENCES:
+            task_config.fail("reward.deck_roll_reference", c.reward.deck_roll_reference,
+                             f"choose one of {', '.join(DECK_ROLL_REFERENCES)}")
         if not 0 <= c.heading.hold_share <= 1:
             task_config.fail("heading.hold_share", c.heading.hold_share,
                              "must be in [0, 1] of the episodes")
@@ -554,9 +575,25 @@ class Skate(Task):
         turns with it (`track`)."""
         h = self.config.heading
         _, _, deck_yaw = roll_pitch_yaw(r.task["deck_quat"], xp)
-        yaw_rate = heading_yaw_rate_command(info["heading_target"], deck_yaw, h.gain,
-                                            h.max_yaw_rate, xp, info["turn_rate"])
+        top = h.max_yaw_rate
+        if h.min_turn_radius > 0:
+            top = xp.minimum(top, xp.abs(info["command"][0]) / h.min_turn_radius)
+        yaw_rate = heading_yaw_rate_command(info["heading_target"], deck_yaw, h.gain, top, xp,
+                                            info["turn_rate"])
         return xp.concatenate([info["command"][:2], xp.asarray(yaw_rate)[None]])
+
+    def turn_lean(self, command, xp):
+        """The deck roll (rad, > 0 right edge down, as `roll_pitch_yaw`'s) whose steer turns
+        the board at the command's yaw rate ψ̇ at its speed v: the kinematic bicycle's
+        tan σ = ψ̇ · wheelbase / (2 v) and the trucks' tan σ = tan λ · sin γ; a left turn leans
+        left. Held within the trucks' travel; 0 for `reward.deck_roll_reference` "level"."""
+        if self.config.reward.deck_roll_reference == "level":
+            return 0.0
+        spec = board.DEFAULT
+        speed = xp.maximum(xp.abs(command[0]), 0.05)
+        tan_steer = command[2] * spec.wheelbase / (2.0 * speed)
+        top = math.tan(spec.pivot_range) / math.tan(spec.pivot_angle)
+        return -xp.arcsin(xp.clip(tan_steer / math.tan(spec.pivot_angle), -top, top))
 
     def right_foot_on_deck(self, r, xp):
         d = r.task
