@@ -438,6 +438,20 @@ def test_eval_writes_metrics_and_plots(smoke_policy, tmp_path):
         evaluate.evaluate(smoke_policy, conditions={"ice": 1.0})
 
 
+def test_eval_turn_holds_a_joystick_turn_within_the_policy_range(smoke_policy):
+    """`turn`: every world's joystick turns at that rate the whole ride (its heading target
+    turning with it, the rate fed forward into the command); past the policy's largest yaw-rate
+    command it is refused by name."""
+    top = smoke_policy.meta["env_config"]["heading"]["max_yaw_rate"]
+    _, _, records, _, _ = evaluate.run_batch(smoke_policy, (0.4,), 2, 0.1, {"turn": 0.2})
+    np.testing.assert_allclose(records["turn_rate"], 0.2)
+    assert np.all(records["yaw_rate_command"] > 0.1)
+    with pytest.raises(ValueError, match=rf"turn = {top + 0.1:g} rad/s: beyond the policy's "
+                                         rf"largest yaw-rate command, heading.max_yaw_rate = "
+                                         rf"{top:g} rad/s"):
+        evaluate.run_batch(smoke_policy, (0.4,), 1, 0.1, {"turn": top + 0.1})
+
+
 def test_eval_cli_on_a_run_adds_training_curves(smoke_run):
     code = cli_main(["eval", str(smoke_run.run_dir), "--speeds", "0.4", "--episodes", "2",
                      "--seconds", "0.5"])

@@ -317,6 +317,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="m/s shoves every 5–10 s")
     p.add_argument("--assist", type=_number(float, 0), default=None, metavar="SHARE",
                    help="the policy's training assist (env.assist) held at SHARE of its whole")
+    p.add_argument("--turn", type=_number(float, -math.inf, unit=" rad/s"), default=None,
+                   metavar="RATE", help="rad/s, a joystick's turn held the whole ride (+ left; "
+                                        "within the policy's heading.max_yaw_rate)")
     p.add_argument("--average-from", type=INDEX, default=None, metavar="ITER",
                    help="a run's policy averaged over its checkpoints from iteration ITER on")
     p.add_argument("--course", choices=COURSES, default=None,

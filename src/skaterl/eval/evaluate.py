@@ -11,7 +11,9 @@ and `truck_stiffness` (scales of the wheels' rolling resistance, the board's mas
 trucks' stiffness, as training's domain randomisation draws them), `stiff_trucks` (a factor on
 the trucks' stiffness and damping, as the training curriculum's stiff start), `shove` (m/s,
 every 5–10 s) and `assist` (a share of the policy's own training assist, `env.assist`, held: how
-much of training's hand a policy still leans on). Writes eval/metrics.json and the plots.
+much of training's hand a policy still leans on) and `turn` (rad/s, a joystick's turn held for
+the whole ride, the heading target turning with it; + left). Writes eval/metrics.json and the
+plots.
 """
 
 from __future__ import annotations
@@ -87,6 +89,15 @@ def with_conditions(config, conditions: dict) -> ml_collections.ConfigDict:
     if "shove" in conditions:
         config.shoves.enabled = True
         config.shoves.speed = (conditions["shove"], conditions["shove"])
+    if "turn" in conditions:
+        if "heading" not in config:
+            raise ValueError(f"turn = {conditions['turn']} rad/s: this policy's task takes no "
+                             "joystick turn (a skate policy does)")
+        turn, top = conditions["turn"], config.heading.max_yaw_rate
+        if abs(turn) > top:
+            raise ValueError(f"turn = {turn:g} rad/s: beyond the policy's largest yaw-rate "
+                             f"command, heading.max_yaw_rate = {top:g} rad/s")
+        config.heading.update(turn_rate=(turn, turn), hold_share=0.0)
     if "assist" in conditions:
         share, a = conditions["assist"], config.assist
         if not (a.stiffness > 0 or a.damping > 0):
