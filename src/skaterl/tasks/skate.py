@@ -734,6 +734,7 @@ class Skate(Task):
             # the board's turn against the joystick's (0: heading hold), and its lean
             "yaw_rate_error_radps": M.per_world_mean(
                 np.abs(records["deck_yaw_rate"] - records["turn_rate"]), after_push),
+            "deck_yaw_rate_radps": M.per_world_mean(records["deck_yaw_rate"], after_push),
             "deck_roll_deg": M.per_world_mean(np.degrees(np.abs(records["deck_roll"])),
                                               after_push),
             # the servos' mechanical work per metre the deck rolled (J/m): what a glide saves
@@ -751,6 +752,7 @@ class Skate(Task):
             "pelvis_beside_deck_in_swing_m": float(np.mean(beside)),
             "com_beside_deck_in_swing_m": float(np.mean(com)),
             "yaw_rate_error_radps": float(np.mean(per_episode["yaw_rate_error_radps"])),
+            "deck_yaw_rate_radps": float(np.mean(per_episode["deck_yaw_rate_radps"])),
             "deck_roll_deg": float(np.mean(per_episode["deck_roll_deg"])),
             "energy_per_metre_J": float(np.mean(per_episode["energy_per_metre_J"])),
             # a glide's share: both soles on the deck
