@@ -92,6 +92,15 @@ class SkateboardSpec:
         """Geometric steer of each truck (rad) for a deck lean γ (rad): atan(tan λ · sin γ)."""
         return math.atan(math.tan(self.pivot_angle) * math.sin(lean))
 
+    def lean_for_turn(self, yaw_rate, speed, xp):
+        """The deck lean γ (rad, the sign of `yaw_rate`) whose steer turns the board at
+        `yaw_rate` (rad/s) at `speed` (m/s, floored at 0.05): the kinematic bicycle's
+        tan σ = ψ̇ · wheelbase / (2 v), and `steer_angle`'s law inverted, sin γ = tan σ / tan λ,
+        held within the hangers' travel. `xp`: numpy or jax.numpy."""
+        tan_steer = yaw_rate * self.wheelbase / (2.0 * xp.maximum(xp.abs(speed), 0.05))
+        top = math.tan(self.pivot_range) / math.tan(self.pivot_angle)
+        return xp.arcsin(xp.clip(tan_steer / math.tan(self.pivot_angle), -top, top))
+
 
 DEFAULT = SkateboardSpec()
 

@@ -13,8 +13,6 @@ time. The episode ends on a fall or when the right foot has been off the deck fo
 
 from __future__ import annotations
 
-import math
-
 import ml_collections
 import numpy as np
 
@@ -584,16 +582,11 @@ class Skate(Task):
 
     def turn_lean(self, command, xp):
         """The deck roll (rad, > 0 right edge down, as `roll_pitch_yaw`'s) whose steer turns
-        the board at the command's yaw rate ψ̇ at its speed v: the kinematic bicycle's
-        tan σ = ψ̇ · wheelbase / (2 v) and the trucks' tan σ = tan λ · sin γ; a left turn leans
-        left. Held within the trucks' travel; 0 for `reward.deck_roll_reference` "level"."""
+        the board at the command's yaw rate at its speed (`SkateboardSpec.lean_for_turn`): a
+        left turn leans left. 0 for `reward.deck_roll_reference` "level"."""
         if self.config.reward.deck_roll_reference == "level":
             return 0.0
-        spec = board.DEFAULT
-        speed = xp.maximum(xp.abs(command[0]), 0.05)
-        tan_steer = command[2] * spec.wheelbase / (2.0 * speed)
-        top = math.tan(spec.pivot_range) / math.tan(spec.pivot_angle)
-        return -xp.arcsin(xp.clip(tan_steer / math.tan(spec.pivot_angle), -top, top))
+        return -board.DEFAULT.lean_for_turn(command[2], command[0], xp)
 
     def right_foot_on_deck(self, r, xp):
         d = r.task
