@@ -68,3 +68,20 @@ def test_a_foot_down_in_its_swing_scores_as_a_still_one_not_by_the_board_rolling
         _scorer(left_swing_speed_touching="ground")
     with pytest.raises(ValueError, match="reward.left_load_share_max.*1.5"):
         _scorer(left_load_share_max=1.5)
+
+
+def test_once_the_board_rolls_fast_enough_following_the_glide_earns_more_than_pushing_on():
+    """With a glide (`tasks.glide`) and the board above the command, the rule sends the left
+    foot onto the deck: standing there as the glide's cycles say earns more per step than
+    pushing on regardless, riding on one foot or standing still (4 cycles)."""
+    config = task_config.disable_randomness(tasks.default_config("skate"))
+    config.glide.enabled = True
+    config.reward.scales.glide_foot_surface = 1.0
+    scorer = scripted.Scorer(tasks.make("skate", config))
+    scores = {m: scorer(m, 0.0 if m == "stand" else 0.9, 0.8, seconds=7.0)["reward"]
+              for m in ("glide", "push", "lift", "stand")}
+    glide = scores.pop("glide")
+    assert glide > 1.1 * max(scores.values()), (glide, scores)
+    # below the command the rule never glides: the glide is the push
+    assert scorer("glide", 0.6, 0.8)["reward"] == pytest.approx(
+        scorer("push", 0.6, 0.8)["reward"])

@@ -34,7 +34,11 @@ ONNX_IO = {"onnx_input": "obs", "onnx_output": "action",
                                "evenly over the gait cycle at the phase the control step ends "
                                "at, phase + ctrl_dt / gait_period), linear in both, × "
                                "min(1, t / reference_ramp_s) over the first reference_ramp_s "
-                               "of an episode (t: time at the end of the control step)"}
+                               "of an episode (t: time at the end of the control step); with a "
+                               "glide (env_config.glide.enabled) the table of the cycle the "
+                               "observation's last two entries name (the left foot's stance on "
+                               "the deck, its swing landing there: skaterl.tasks.glide.COMBOS), "
+                               "reference_glide_offsets[combo - 1] for combos 1-3"}
 
 
 class PolicyError(ValueError):
@@ -74,16 +78,18 @@ class Policy:
         return xp.tanh(x[..., :self.action_size])
 
     def targets(self, action, phase: float = 0.0, speed: float = 0.0,
-                step: int | None = None) -> np.ndarray:
+                step: int | None = None, combo: int | None = None) -> np.ndarray:
         """Joint position targets (rad, `meta["joint_names"]` order) for an action taken at
         gait phase `phase` under a forward speed command `speed` (m/s), as the episode's
-        `step`-th control step from 0 (None: long after the start)."""
+        `step`-th control step from 0 (None: long after the start), in a glide's cycle
+        `combo` (`tasks.glide.COMBOS`; None: the push)."""
         m = self.meta
         offset = 0.0
         if self.reference is not None:
             ahead = (phase + m["ctrl_dt"] / m["gait_period"]) % 1.0
             elapsed = None if step is None else (step + 1) * m["ctrl_dt"]
-            offset = self.reference.offset(np.asarray(ahead), np.asarray(speed), np, elapsed)
+            offset = self.reference.offset(np.asarray(ahead), np.asarray(speed), np, elapsed,
+                                           combo)
         return servo_targets(np.asarray(m["default_pose"]), offset,
                              np.asarray(m["action_scale"]), np.asarray(action),
                              np.asarray(m["joint_low"]), np.asarray(m["joint_high"]))
@@ -97,6 +103,8 @@ class Policy:
         if self.reference is not None:
             arrays["reference_speeds"] = self.reference.speeds
             arrays["reference_offsets"] = self.reference.offsets
+            if self.reference.glide is not None:
+                arrays["reference_glide_offsets"] = self.reference.glide[0]
         np.savez(directory / "policy.npz", **arrays)
         (directory / "policy.json").write_text(json.dumps(
             {"format": FORMAT, "version": VERSION, **self.meta, **ONNX_IO}, indent=1))
@@ -224,7 +232,10 @@ def load_file(path: Path) -> Policy:
             reference = None
             if meta.get("reference", "none") != "none":
                 from skaterl.tasks.reference import Reference
-                reference = Reference(data["reference_speeds"], data["reference_offsets"])
+                glide = (None if "reference_glide_offsets" not in data.files
+                         else (data["reference_glide_offsets"], None, None))
+                reference = Reference(data["reference_speeds"], data["reference_offsets"],
+                                      glide=glide)
             policy = Policy(kernels=[data[f"kernel_{i}"] for i in range(n)],
                             biases=[data[f"bias_{i}"] for i in range(n)],
                             obs_mean=data["obs_mean"], obs_std=data["obs_std"], meta=meta,

@@ -45,7 +45,7 @@ def speed_tracking(task, speeds, traces, alive, dt, path) -> Path:
 
 def gait_diagram(task, trace, dt, speed, path, seconds=7.0) -> Path:
     """Which foot touches what (`task.contact_rows`, top row first), against the commanded
-    phase (shaded: left-foot swing)."""
+    phase (shaded: left-foot swing, and a glide's stance on the deck where one runs)."""
     plt = _pyplot()
     n = min(len(trace["left_foot_contact"]), int(round(seconds / dt)))
     t = np.arange(n) * dt
@@ -53,6 +53,10 @@ def gait_diagram(task, trace, dt, speed, path, seconds=7.0) -> Path:
     swing = trace["left_swing"][:n] > 0
     ax.fill_between(t, 0, len(task.contact_rows), where=swing, color="tab:orange", alpha=0.15,
                     step="post", label="left swing commanded")
+    if "glide_on" in trace:                 # a glide's stance on the deck (`tasks.glide`)
+        ax.fill_between(t, 0, len(task.contact_rows), where=(trace["glide_on"][:n] > 0.5) & ~swing,
+                        color="tab:cyan", alpha=0.15, step="post",
+                        label="left stance on the deck commanded")
     colors = ("tab:blue", "tab:purple", "tab:green", "tab:red")
     k = len(task.contact_rows)
     for i, (label, key) in enumerate(task.contact_rows):

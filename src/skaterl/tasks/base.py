@@ -500,8 +500,8 @@ class LeggedTask(Env):
         rule = self.config.swing_contact_ends_episode
         scale = self.task.swing_scale(info, jnp)
         elapsed = (info["task_steps"] + 1) * self.dt
-        deep = jnp.stack([gait.deep_in_swing(self.schedule, foot, info["phase"], rule.grace,
-                                             jnp, scale, elapsed) for foot in gait.FEET])
+        deep = jnp.stack([self.task.deep_in_swing(info, foot, rule.grace, scale, elapsed, jnp)
+                          for foot in gait.FEET])
         return jnp.any(deep & in_contact) & info["swing_rule"] & ~self._foot_free(info)
 
     def _maybe_shove(self, physics, countdown, rng, k_dir):

@@ -52,6 +52,7 @@ class LeftFoot:
     x: float            # m, along the pelvis heading, relative to the home stance
     height: float       # m above the ground
     load: float         # share of the weight (scripted replays: what the sole sensor reads)
+    y: float = 0.0      # m, across the heading (+ left), relative to the home stance
 
 
 def contact_time(speed, double_support: float, window: str = "full", xp=np):
@@ -206,14 +207,15 @@ def _reachable(stance, foot, shift, rise, roll) -> float:
 
 
 def leg_angles(stance: kinematics.Stance, foot: LeftFoot, shift: float = 0.0,
-               rise: float = 0.0, roll: float = 0.0) -> np.ndarray:
+               rise: float = 0.0, roll: float = 0.0, back: float = 0.0) -> np.ndarray:
     """The 12 leg angles (PAL order) with the left sole at `foot`, the right one at `stance`,
     the pelvis `shift` m towards the right sole (both soles move by +shift in the pelvis
-    frame's y), `rise` m higher and rolled `roll` rad about its forward axis (+: its right side
-    down, over the deck foot), both soles still flat: the ankle rolls undo the pelvis's roll."""
-    soles = {"left": (stance.left_sole_xy[0] + foot.x, stance.left_sole_xy[1] + shift,
-                      foot.height),
-             "right": (stance.right_sole_xy[0], stance.right_sole_xy[1] + shift,
+    frame's y), `back` m back along the heading (both soles move by +back in its x), `rise` m
+    higher and rolled `roll` rad about its forward axis (+: its right side down, over the deck
+    foot), both soles still flat: the ankle rolls undo the pelvis's roll."""
+    soles = {"left": (stance.left_sole_xy[0] + foot.x + back,
+                      stance.left_sole_xy[1] + foot.y + shift, foot.height),
+             "right": (stance.right_sole_xy[0] + back, stance.right_sole_xy[1] + shift,
                        stance.right_sole_height)}
     c, s = np.cos(roll), np.sin(roll)
     angles = {}
@@ -236,6 +238,10 @@ class Reference:
     pelvis: np.ndarray | None = None   # (S, P, 2) m, rad; a policy file keeps no pelvis
     beside: np.ndarray | None = None   # (S, P) m, the pelvis from the right sole across the
                                        # heading frame, + towards the left foot
+    # A glide's cycles (`tasks.glide`), after the push's own: offsets, pelvis and beside of
+    # each of `glide.COMBOS[1:]` stacked on a leading axis (3, S, P, …); None: pushes only.
+    # `combo` (`offset`, `pelvis_pose`, `pelvis_beside`) picks one, 0 the push.
+    glide: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @classmethod
     def push(cls, stance: kinematics.Stance, double_support: float, single_support: float,
@@ -263,34 +269,52 @@ class Reference:
         beside = np.array([[b for _, _, b in row] for row in rows], np.float32)
         return cls(np.asarray(SPEEDS, np.float32), offsets, pelvis, beside)
 
-    def offset(self, phase, speed, xp=np, elapsed=None):
+    def offset(self, phase, speed, xp=np, elapsed=None, combo=None):
         """(12,) rad at gait phase φ ∈ [0, 1) and commanded speed (m/s, clipped to the table),
         linear in both; × min(1, elapsed / RAMP_S) when `elapsed` (s into the episode, at the
-        end of this control step) is given."""
-        out = self._lookup(self.offsets, phase, speed, xp)
+        end of this control step) is given. `combo`: the glide's cycle (`tasks.glide`, an
+        index into `glide.COMBOS`; None or 0: the push)."""
+        out = self._lookup(self._table(0, combo), phase, speed, xp, combo)
         if elapsed is None:
             return out
         return out * xp.clip(elapsed / RAMP_S, 0.0, 1.0)
 
-    def pelvis_pose(self, phase, speed, xp=np):
+    def pelvis_pose(self, phase, speed, xp=np, combo=None):
         """(rise m, roll rad) of the pelvis the table's angles make at gait phase φ and
         commanded speed, as `offset` interpolates them (0, 0 for a table without them)."""
         if self.pelvis is None:
             zero = xp.zeros_like(xp.asarray(phase, xp.float32))
             return zero, zero
-        out = self._lookup(self.pelvis, phase, speed, xp)
+        out = self._lookup(self._table(1, combo), phase, speed, xp, combo)
         return out[..., 0], out[..., 1]
 
-    def pelvis_beside(self, phase, speed, xp=np):
+    def pelvis_beside(self, phase, speed, xp=np, combo=None):
         """m the table's pelvis stands from the right sole across the heading frame (+ towards
         the left foot) at gait phase φ and commanded speed: the home stance's half gap between
         the soles in the double support, ~0 over the deck foot in the swing."""
         if self.beside is None:
             raise ValueError("this reference table keeps no pelvis (a policy file's)")
-        return self._lookup(self.beside[..., None], phase, speed, xp)[..., 0]
+        return self._lookup(self._table(2, combo)[..., None], phase, speed, xp, combo)[..., 0]
 
-    def _lookup(self, values, phase, speed, xp):
+    def _table(self, which: int, combo):
+        """The push's table `which` (offsets, pelvis, beside), or with `combo` (not None)
+        the push's and the glide's stacked (4, …), for `_lookup` to pick from."""
+        if combo is None:
+            return (self.offsets, self.pelvis, self.beside)[which]
+        if self.glide is None:
+            raise ValueError("this reference table has no glide (`glide.enabled` off)")
+        return self._stacked[which]
+
+    @functools.cached_property
+    def _stacked(self):
+        return tuple(None if own is None else np.concatenate([own[None], modes])
+                     for own, modes in zip((self.offsets, self.pelvis, self.beside), self.glide))
+
+    def _lookup(self, values, phase, speed, xp, combo=None):
         table = xp.asarray(values)
+        if combo is not None:
+            table = table[xp.asarray(combo, xp.int32)]
+            values = values[0]
         n_speeds, n_phases = values.shape[:2]
         x = xp.mod(phase, 1.0) * n_phases
         i0 = xp.floor(x)

@@ -199,6 +199,16 @@ def push_foot_load(foot_force, share_max):
     return jnp.square(jnp.maximum(share - share_max, 0.0))
 
 
+def foot_surface(on_deck, on_ground, want_deck, swing):
+    """In stance (swing indicator < 0, weighted by its depth), +1 for a foot on the surface
+    its stance wants (the deck where `want_deck`, else the ground), −1 on the other; 0 in the
+    swing: the glide's left foot (`tasks.glide`)."""
+    stance = jnp.clip(-swing, 0.0, 1.0)
+    right = jnp.where(want_deck, on_deck, on_ground)
+    wrong = jnp.where(want_deck, on_ground, on_deck)
+    return stance * (right.astype(jnp.float32) - wrong.astype(jnp.float32))
+
+
 def foot_air_time(was_in_contact, in_contact, air_steps, dt, threshold, cap):
     """At a touchdown, min(T_air, cap) − threshold (s), else 0 (Playground's feet_air_time):
     a foot that lands after a long swing earns it, one that taps the ground pays it."""

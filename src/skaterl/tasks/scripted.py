@@ -19,6 +19,9 @@ exactly as in training.
     scuff  the left foot dragged along the ground at the board's speed, lightly loaded
     lift   the left foot held 5 cm up: riding on one foot, never pushing
     stand  the board still, both feet planted
+    glide  for a task with a glide (`tasks.glide`): the push, and in each cycle the rule sends
+           onto the deck the glide's own path and pelvis (the left sole on the deck behind the
+           right one, carrying `glide.DECK_LOAD` of the weight), as the task's state says
 """
 
 from __future__ import annotations
@@ -32,9 +35,11 @@ from skaterl.models import scene as scenes
 from skaterl.sim.base import Measurements
 from skaterl.specs import reemc
 from skaterl.specs import skateboard as board
+from skaterl.tasks import glide
 from skaterl.tasks.reference import LeftFoot, leg_angles, push_foot, push_pose
 
 MOTIONS = ("push", "tap", "scuff", "lift", "stand")
+GLIDE_MOTIONS = ("glide",)  # a task with `glide.enabled` only
 LEFT_LOAD_SHARE = 0.25      # of the weight on a planted push foot (the rider stays on the deck)
 SCUFF_LOAD_SHARE = 0.08
 TAP_DOWN, TAP_UP, TAP_HEIGHT = 0.04, 0.06, 0.02   # s, s, m
@@ -80,28 +85,34 @@ class Replay:
         self.touch = {side: (m.sensor(f"{side}_foot_touch").adr[0], weight)
                       for side in ("left", "right")}
 
-    def qpos(self, motion, t, speed):
+    def qpos(self, motion, t, speed, combo: int = 0):
         g = self.task.config.gait
-        foot = left_foot(motion, t, speed, g.double_support, g.single_support, g.push_window)
-        shift, rise, roll = (push_pose(self.stance, t, speed, g.double_support,
-                                       g.single_support, g.weight_shift,
-                                       g.get("swing_rise", 0.0), g.get("swing_roll", 0.0),
-                                       g.push_window, g.get("stance_shift", 0.0))[1:]
-                             if motion == "push" else (0.0, 0.0, 0.0))
+        pose = (g.double_support, g.single_support, g.weight_shift, g.get("swing_rise", 0.0),
+                g.get("swing_roll", 0.0), g.push_window, g.get("stance_shift", 0.0))
+        back = 0.0
+        if motion == "glide" and combo:
+            foot, shift, rise, roll, back = glide.glide_pose(
+                self.stance, glide.Glide.of(self.task.config), combo, t, speed, *pose[:2],
+                *pose[2:])
+        else:
+            foot = left_foot("push" if motion == "glide" else motion, t, speed,
+                             g.double_support, g.single_support, g.push_window)
+            shift, rise, roll = (push_pose(self.stance, t, speed, *pose)[1:]
+                                 if motion in ("push", "glide") else (0.0, 0.0, 0.0))
         x = speed * t
         q = self.home.copy()
-        q[0] += x
+        q[0] += x - back               # (a glide's pelvis midway between the soles)
         q[1] -= shift                  # the pelvis over towards the deck foot, soles in place,
         q[2] += rise                   # taller and rolled over it (right side down)
         q[3:7] = (np.cos(roll / 2), np.sin(roll / 2), 0.0, 0.0)
         q[self.deck_adr] += x
-        q[self.leg_adr] = leg_angles(self.stance, foot, shift, rise, roll)
+        q[self.leg_adr] = leg_angles(self.stance, foot, shift, rise, roll, back)
         q[self.wheel_adr] = x / board.DEFAULT.wheel_radius
         return q, foot
 
-    def measurements(self, motion, t, speed, h=1e-3):
-        q, foot = self.qpos(motion, t, speed)
-        q_ahead, _ = self.qpos(motion, t + h, speed)
+    def measurements(self, motion, t, speed, h=1e-3, combo: int = 0):
+        q, foot = self.qpos(motion, t, speed, combo)
+        q_ahead, _ = self.qpos(motion, t + h, speed, combo)
         qvel = np.zeros(self.model.nv)
         mujoco.mj_differentiatePos(self.model, qvel, h, q, q_ahead)
         d = self.data
@@ -140,7 +151,10 @@ class Scorer:
             info["heading_target"] = jnp.zeros(())
         rewards, clipped, terms = [], [], {}
         for k in range(int(round(seconds / task.dt))):
-            m, action = self.replay.measurements(motion, (k + 1) * task.dt, speed)
+            # the glide's cycle as the task's state names it at the step's start
+            combo = (int(glide.combo_index(info["glide_on"], info["glide_next"]))
+                     if motion == "glide" else 0)
+            m, action = self.replay.measurements(motion, (k + 1) * task.dt, speed, combo=combo)
             _, info, _, _, _, step_terms, reward = self._score(m, action, info)
             weighted = {n: float(task._scales[n] * v * task.dt) for n, v in step_terms.items()}
             rewards.append(float(reward))

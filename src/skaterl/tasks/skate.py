@@ -13,13 +13,15 @@ time. The episode ends on a fall or when the right foot has been off the deck fo
 
 from __future__ import annotations
 
+import dataclasses
+
 import ml_collections
 import numpy as np
 
 from skaterl.specs import reemc
 from skaterl.specs import skateboard as board
 from skaterl.tasks import config as task_config
-from skaterl.tasks import frames, gait, reference
+from skaterl.tasks import frames, gait, glide, reference
 from skaterl.tasks.frames import (heading_yaw_rate_command, roll_pitch_yaw, sole_flat_on_deck,
                                   sole_on_deck, to_heading)
 from skaterl.tasks.task import ObsPart, RewardTerm, Task, walking_reward_terms
@@ -125,6 +127,12 @@ def _skate_terms() -> dict[str, RewardTerm]:
         "com_over_deck": RewardTerm(R.com_over_deck, 0.0, lambda s: (
             com_beside_deck(s.readings, frames._jnp()),
             s.task.com_over_deck_window(s.info, frames._jnp()), s.reward.com_over_deck_sigma)),
+        # (choice) The glide's left foot on the surface its cycle wants (`tasks.glide`): on
+        # the deck in a glide's stance, on the ground in a push's. Off by default; with a
+        # glide, at r10's weight.
+        "glide_foot_surface": RewardTerm(R.foot_surface, 0.0, lambda s: (
+            *s.task.left_foot_surfaces(s.readings, frames._jnp()),
+            s.info["glide_on"] > 0.5, s.swing[0])),
         # as the torso-rate term r4
         "right_foot_rotation_on_deck": RewardTerm(R.right_foot_rotation_on_deck, -0.1,
                                                   lambda s: (s.readings.task["deck_angvel"][:2],
@@ -154,6 +162,20 @@ WALKING_SCALES = {
     # and the penalty was 1 % of the reward. A smooth 1 s swing costs ~1e-4 of a step here.
     "action_rate": -0.1,
 }
+
+
+def _glide_tables(stance, config):
+    """`glide.tables` of the config's push and glide, a ValueError naming the keys where the
+    stance IK cannot reach a pose."""
+    g = config.gait
+    spec = glide.Glide.of(config)
+    try:
+        return glide.tables(stance, spec, g.double_support, g.single_support, g.push_window,
+                            g.weight_shift, g.swing_rise, g.swing_roll, g.stance_shift)
+    except ValueError as e:
+        task_config.fail("glide.deck_x / rise / clearance",
+                         (config.glide.deck_x, config.glide.rise, config.glide.clearance),
+                         f"the glide cannot stand or swing there: {e}")
 
 
 SWING_SPEED_TOUCHING = ("zero", "over_deck")   # `reward.left_swing_speed_touching`
@@ -325,6 +347,21 @@ class Skate(Task):
             # A board at 0.2 m/s cannot turn at 0.5 rad/s (0.4 m).
             "min_turn_radius": 0.0,
         }
+        # The glide (`tasks.glide`, issue 15; off by default): where the board rolls fast
+        # enough the left foot's swing lands on the deck behind the right one, and stays there
+        # while it rolls no slower than `leave` below the command. The policy observes where its
+        # foot stands and where its swing lands (`added_parts`), and acts around that cycle's
+        # table; `glide_foot_surface` pays the foot on the surface the cycle wants it on.
+        config.glide = {
+            "enabled": False,
+            "enter": 0.0,        # m/s above the command (cycle-mean deck speed) to glide
+            "leave": 0.15,       # m/s below it that ends a glide (choice: the deck loses
+                                 # ~0.1 m/s² rolling, a glide of ~1.5 s)
+            "deck_x": -0.24,     # m, the left sole behind the right one along the deck (3 cm
+                                 # between them; a 0.8 m deck, its rear axle 0.18 m behind centre)
+            "rise": 0.05,        # m, the pelvis above the home stance's height on two legs
+            "clearance": 0.05,   # m, a swing to or from the deck above the deck top
+        }
         # What `deck_roll` charges the roll from (choice): "level", or "turn", the lean whose
         # steer turns the board at the commanded yaw rate at the commanded speed
         # (`Skate.turn_lean`). A 2 m turn needs ~5° (our trucks' λ = 45°), which "level" charges
@@ -388,6 +425,9 @@ class Skate(Task):
                 task_config.fail("gait.weight_shift / swing_rise / swing_roll",
                                  (g.weight_shift, g.swing_rise, g.swing_roll),
                                  f"the push cannot reach: {e}")
+            if config.glide.enabled:
+                self.reference = dataclasses.replace(self.reference, glide=_glide_tables(
+                    stance, config))
 
     @classmethod
     def gait_schedule(cls, config) -> gait.GaitSchedule:
@@ -409,6 +449,18 @@ class Skate(Task):
         return super().observation_parts() + [ObsPart("deck_pos", 3, "position", "deck_pos"),
                                               ObsPart("deck_linvel", 3, "velocity", "deck_vel"),
                                               ObsPart("deck_angvel", 3, "velocity", "deck_vel")]
+
+    def added_parts(self) -> list[ObsPart]:
+        """`Task.added_parts`, then with `glide.enabled` the glide's state: the left foot's
+        stance on the deck, its swing landing on it (0 or 1 each)."""
+        return super().added_parts() + ([ObsPart("glide", 2, "command")]
+                                        if self.config.glide.enabled else [])
+
+    def observe_added(self, r, info, noised, xp):
+        out = super().observe_added(r, info, noised, xp)
+        if self.config.glide.enabled:
+            out.append(xp.stack([info["glide_on"], info["glide_next"]]).astype(xp.float32))
+        return out
 
     def validate(self):
         c = self.config
@@ -457,6 +509,16 @@ class Skate(Task):
         if c.reward.deck_roll_reference not in DECK_ROLL_REFERENCES:
             task_config.fail("reward.deck_roll_reference", c.reward.deck_roll_reference,
                              f"choose one of {', '.join(DECK_ROLL_REFERENCES)}")
+        if c.reward.scales.get("glide_foot_surface", 0.0) != 0.0 and not c.glide.enabled:
+            task_config.fail("reward.scales.glide_foot_surface",
+                             c.reward.scales.glide_foot_surface,
+                             "pays the glide's left foot: 0 without glide.enabled")
+        if c.glide.enabled and self.reference is None:
+            task_config.fail("glide.enabled", True, "a glide acts around the push's reference "
+                             "(set reference = push)")
+        for key in ("enter", "leave"):
+            if not c.glide[key] >= 0:
+                task_config.fail(f"glide.{key}", c.glide[key], "must be ≥ 0 m/s")
         if not 0 <= c.heading.hold_share <= 1:
             task_config.fail("heading.hold_share", c.heading.hold_share,
                              "must be in [0, 1] of the episodes")
@@ -482,12 +544,24 @@ class Skate(Task):
                 "heading_target": jax.random.uniform(k_target, minval=h.target_offset[0],
                                                      maxval=h.target_offset[1]),
                 "turn_rate": jnp.where(jax.random.uniform(k_hold) < h.hold_share, 0.0, turn),
-                **self.deck_history_start(jnp)}
+                **self.deck_history_start(jnp), **self.glide_start(jnp)}
 
     def episode_state(self, xp=np):
         return {"off_deck_steps": xp.zeros((), xp.int32), "on_deck": xp.ones((), bool),
                 "heading_target": xp.zeros(()), "turn_rate": xp.zeros(()),
-                **self.deck_history_start(xp)}
+                **self.deck_history_start(xp), **self.glide_start(xp)}
+
+    def glide_start(self, xp) -> dict:
+        """The glide's state at an episode's start: the left foot on the ground, pushing."""
+        if not self.config.glide.enabled:
+            return {}
+        return {"glide_on": xp.zeros((), xp.float32), "glide_next": xp.zeros((), xp.float32)}
+
+    def glide_combo(self, info, xp):
+        """The step's cycle (`glide.COMBOS` index; 0, the push, without a glide)."""
+        if not self.config.glide.enabled:
+            return None
+        return glide.combo_index(info["glide_on"], info["glide_next"], xp)
 
     def deck_history_start(self, xp) -> dict:
         """The deck term's velocity window at an episode's start: standing still."""
@@ -499,8 +573,15 @@ class Skate(Task):
         its mean); the heading target turned on by one step of the joystick's turn rate."""
         velocity = to_heading(r.task["deck_linvel"], r.yaw, xp)[:2]
         history = xp.concatenate([velocity[None], info["deck_velocity_history"][:-1]])
-        return {"deck_velocity_history": history,
-                "heading_target": info["heading_target"] + info["turn_rate"] * self.dt}
+        out = {"deck_velocity_history": history,
+               "heading_target": info["heading_target"] + info["turn_rate"] * self.dt}
+        if self.config.glide.enabled:
+            # the clock at the step's end; `glide.update` decides on its crossings
+            before = xp.mod(info["phase"] - self.dt / self.schedule.period, 1.0)
+            out["glide_on"], out["glide_next"] = glide.update(
+                info["glide_on"], info["glide_next"], before, info["phase"],
+                history[:, 0].mean(), info["command"][0], self.config, xp)
+        return out
 
     @property
     def deck_tracking_window(self) -> int:
@@ -534,20 +615,38 @@ class Skate(Task):
             return 0.0
         phase = gait.advance(info["phase"], self.dt, self.schedule.period, xp)
         elapsed = (info["task_steps"] + 1) * self.dt
-        return self.reference.offset(phase, info["command"][0], xp, elapsed)
+        return self.reference.offset(phase, info["command"][0], xp, elapsed,
+                                     self.glide_combo(info, xp))
 
     def pelvis_target(self, info, xp):
         """The push's pelvis pose (rise m, roll rad) at the step's clock and command."""
         if self.reference is None:
             return super().pelvis_target(info, xp)
-        return self.reference.pelvis_pose(info["phase"], info["command"][0], xp)
+        return self.reference.pelvis_pose(info["phase"], info["command"][0], xp,
+                                          self.glide_combo(info, xp))
 
     def pelvis_beside_target(self, info, xp):
         """m the push stands the pelvis from the right sole across the heading frame at the
         step's clock and command (`Reference.pelvis_beside`); the home stance's without one."""
         if self.reference is None:
             return xp.asarray(-self.right_sole_home_y, xp.float32)
-        return self.reference.pelvis_beside(info["phase"], info["command"][0], xp)
+        return self.reference.pelvis_beside(info["phase"], info["command"][0], xp,
+                                            self.glide_combo(info, xp))
+
+    def swing(self, info, xp):
+        """`Task.swing`, the left foot in stance all through a glide's cycle (`glide.COMBOS`
+        "deck → deck": no swing)."""
+        out = super().swing(info, xp)
+        combo = self.glide_combo(info, xp)
+        if combo is None:
+            return out
+        return xp.stack([xp.where(combo == 2, -1.0, out[0]), out[1]])
+
+    def deep_in_swing(self, info, foot, margin, scale, elapsed, xp):
+        """`Task.deep_in_swing`, never in a glide's cycle (the foot stays on the deck)."""
+        deep = super().deep_in_swing(info, foot, margin, scale, elapsed, xp)
+        combo = self.glide_combo(info, xp)
+        return deep if combo is None or foot != "left" else deep & (combo != 2)
 
     def swing_scale(self, info, xp):
         """The curriculum's scale × the left swing's stretch at the commanded speed (`reach`)."""
@@ -588,6 +687,14 @@ class Skate(Task):
             return 0.0
         return -board.DEFAULT.lean_for_turn(command[2], command[0], xp)
 
+    def left_foot_surfaces(self, r, xp):
+        """(on the deck, on the ground) of the left sole: judged on the deck as the right one
+        is (`sole_on_deck`), else down on the ground."""
+        d = r.task
+        on_deck = sole_on_deck(r.sole_pos[0], r.foot_force[0], d["deck_pos"], d["deck_quat"],
+                               self.config.on_deck, self.config.contact_force, xp)
+        return on_deck, (r.foot_force[0] > self.config.contact_force) & ~on_deck
+
     def right_foot_on_deck(self, r, xp):
         d = r.task
         return sole_on_deck(r.sole_pos[1], r.foot_force[1], d["deck_pos"], d["deck_quat"],
@@ -627,18 +734,22 @@ class Skate(Task):
                                  self.config.reward.com_over_deck_lead, xp,
                                  self.swing_scale(info, xp))
 
-    def foot_speed(self, r, swing, xp=None):
+    def foot_speed(self, r, swing, xp=None, info=None):
         """The right foot over the deck (it stands there); the left foot over the ground in
         stance (a planted push foot is still; a scuffing one is not) and over the deck in swing
         (a foot carried along by the board is not swinging), 0 there while it touches down
-        (`reward.left_swing_speed_touching`)."""
+        (`reward.left_swing_speed_touching`); in a stance on the deck (a glide's) over the
+        deck."""
         over_ground = super().foot_speed(r, swing, xp)
         xp = xp or frames._jnp()
         over_deck = xp.linalg.norm(r.sole_linvel - r.task["deck_linvel"], axis=-1)
         swinging = over_deck[0]
         if self.config.reward.left_swing_speed_touching == "zero":
             swinging = xp.where(r.foot_force[0] > self.config.contact_force, 0.0, swinging)
-        left = xp.where(swing[0] > 0, swinging, over_ground[0])
+        stance = over_ground[0]
+        if info is not None and self.config.glide.enabled:
+            stance = xp.where(info["glide_on"] > 0.5, over_deck[0], stance)
+        left = xp.where(swing[0] > 0, swinging, stance)
         right = (over_deck[1] if self.config.reward.right_foot_speed_relative_to_deck
                  else over_ground[1])
         return xp.stack([left, right])
@@ -655,12 +766,13 @@ class Skate(Task):
                                             d["deck_pos"], d["deck_quat"], xp)
         placed = sole[:2]
         # the left sole on the deck (a glide's), as the right one is judged; else on the ground
-        left_on_deck = sole_on_deck(r.sole_pos[0], r.foot_force[0], d["deck_pos"], d["deck_quat"],
-                                    self.config.on_deck, self.config.contact_force, xp)
-        left_down = r.foot_force[0] > self.config.contact_force
+        left_on_deck, left_on_ground = self.left_foot_surfaces(r, xp)
+        glide_state = ({"glide_on": info["glide_on"], "glide_next": info["glide_next"]}
+                       if self.config.glide.enabled else {})
         return {"deck_speed": speed,
                 "left_foot_on_deck": left_on_deck.astype(f32),
-                "left_foot_on_ground": (left_down & ~left_on_deck).astype(f32),
+                "left_foot_on_ground": left_on_ground.astype(f32),
+                **glide_state,
                 "deck_speed_error": xp.abs(speed - info["command"][0]),
                 "right_foot_drift": xp.linalg.norm(placed - xp.asarray(
                     self.right_foot_placement)),
@@ -680,6 +792,18 @@ class Skate(Task):
                                                                1.0)}
 
     # -- per episode -------------------------------------------------------------------------
+    def _glide_metrics(self, records, alive, swing) -> dict:
+        """With a glide: the share of the time its stance on the deck is commanded, and of the
+        left foot's commanded stance the share it stands on the surface the cycle wants."""
+        if "glide_on" not in records:
+            return {}
+        from skaterl.tasks import metrics as M
+        on = records["glide_on"] > 0.5
+        stance = (swing < 0) * alive
+        right = np.where(on, records["left_foot_on_deck"], records["left_foot_on_ground"])
+        return {"glide_share": M.masked_mean(on * (swing < 0), alive),
+                "surface_agreement": M.masked_mean(right, stance)}
+
     def episode_metrics(self, records, alive, terminated, dt):
         """The common row plus the ride: deck speed against the command (after the first
         cycle), clock agreement, pushes and air time of the left foot, heading drift, slip,
@@ -756,6 +880,7 @@ class Skate(Task):
             "ended_off_deck_share": float(np.mean(off_deck_end)),
             "deck_speed_p5_p95_mps": [float(np.quantile(per_episode["mean_deck_speed_mps"], q))
                                       for q in (0.05, 0.95)],
+            **self._glide_metrics(records, alive, swing),
             "per_episode": {k: [round(float(x), 4) for x in v] for k, v in per_episode.items()},
             "speed_error_mps": M.masked_mean(np.abs(speed - command), after_push),
             "cycle_speed_error_mps": M.masked_mean(np.abs(cycle_speed - command), after_push),

@@ -175,7 +175,8 @@ def walking_reward_terms() -> dict[str, RewardTerm]:
         "gait_contact_force": RewardTerm(R.gait_contact_force, 0.02, lambda s: (
             s.swing, s.readings.foot_force, force_full(s))),
         "gait_swing_speed": RewardTerm(R.gait_swing_speed, 0.2, lambda s: (
-            s.swing, s.task.foot_speed(s.readings, s.swing), s.reward.foot_full_speed)),
+            s.swing, s.task.foot_speed(s.readings, s.swing, info=s.info),
+            s.reward.foot_full_speed)),
         "contact_force_excess": RewardTerm(R.contact_force_excess, -0.01, lambda s: (
             s.readings.foot_force, s.reward.contact_force_limit)),
         "gait_phase_change": RewardTerm(R.gait_phase_change, 1.0, lambda s: (
@@ -354,13 +355,18 @@ class Task:
                  noised("joint_vel", r.joint_vel), info["last_action"],
                  gait.clock_observation(info["phase"], xp),
                  *self.observe_task(r, noised, xp)]
-        if self.config.observe_roll_pitch_rate:          # `added_parts`
-            parts.append(noised("roll_pitch_rate", r.gyro_local[:2]) * scales.yaw_rate)
+        parts += self.observe_added(r, info, noised, xp)
         return xp.nan_to_num(xp.concatenate(parts), nan=0.0, posinf=0.0, neginf=0.0)
 
     def observe_task(self, r: Readings, noised, xp) -> list:
         """The task's own observation parts, after the shared ones."""
         return []
+
+    def observe_added(self, r: Readings, info: dict, noised, xp) -> list:
+        """The parts the config adds (`added_parts`), in order."""
+        if not self.config.observe_roll_pitch_rate:
+            return []
+        return [noised("roll_pitch_rate", r.gyro_local[:2]) * self.config.obs_scales.yaw_rate]
 
     def privileged(self, r: Readings, xp) -> list:
         """What training's critic sees besides the policy's observation (`privileged_critic`),
@@ -384,6 +390,11 @@ class Task:
         """The swing windows' length over the schedule's (`gait.swing_indicator`'s `scale`) this
         step, from the step's state: the training curriculum's, where one runs."""
         return info.get("swing_scale", 1.0)
+
+    def deep_in_swing(self, info: dict, foot: str, margin: float, scale, elapsed, xp):
+        """`gait.deep_in_swing` of the foot at the step's clock (the swing-contact rule's)."""
+        return gait.deep_in_swing(self.schedule, foot, info["phase"], margin, xp, scale,
+                                  elapsed)
 
     def swing(self, info: dict, xp):
         """Swing indicators (left, right) at the step's clock: +1 swing, −1 stance."""
@@ -422,8 +433,9 @@ class Task:
         histories, a moving target), in the JAX task and the deploy runner alike."""
         return {}
 
-    def foot_speed(self, r: Readings, swing, xp=None):
-        """Speed (m/s) of each sole that the swing-speed clock (r11) scores: over the ground."""
+    def foot_speed(self, r: Readings, swing, xp=None, info=None):
+        """Speed (m/s) of each sole that the swing-speed clock (r11) scores: over the ground
+        (`info`, the step's episode state, for a task whose feet stand elsewhere at times)."""
         xp = xp or frames._jnp()
         return xp.linalg.norm(r.sole_linvel, axis=-1)
 
