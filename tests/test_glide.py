@@ -186,3 +186,14 @@ def test_a_glide_policy_file_keeps_its_cycles_tables(env, tmp_path):
         want = env.default_pose + np.asarray(env.task.action_offset(info, np))
         got = loaded.targets(action, phase, 0.8, 50, combo)
         assert np.allclose(got, np.clip(want, env.joint_low, env.joint_high), atol=1e-5)
+
+
+def test_push_only_rides_a_glide_policy_without_its_glide():
+    """`eval --push-only`: the rule's threshold out of reach, so the same policy pushes every
+    cycle (the glide's cost of transport is measured against it); refused without a glide."""
+    from skaterl.eval import evaluate
+    config = evaluate.with_conditions(_glide_config(), {"push_only": True})
+    assert not glide.next_on_deck(0.0, 5.0, 1.0, config.glide.enter, config.glide.leave)
+    with pytest.raises(ValueError, match="no glide"):
+        evaluate.with_conditions(task_config.disable_randomness(
+            tasks.default_config("skate")), {"push_only": True})

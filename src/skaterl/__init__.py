@@ -9,4 +9,4 @@ __version__ = "0.1.0"
 # `skaterl.deploy`: the commanded speeds (m/s) and the conditions eval can set.
 EVAL_SPEEDS = (0.2, 0.4, 0.6, 0.8, 1.0)
 EVAL_CONDITIONS = ("friction", "grip", "rolling", "board_mass", "truck_stiffness",
-                   "stiff_trucks", "shove", "assist", "turn")
+                   "stiff_trucks", "shove", "assist", "turn", "push_only")

@@ -320,6 +320,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--turn", type=_number(float, -math.inf, unit=" rad/s"), default=None,
                    metavar="RATE", help="rad/s, a joystick's turn held the whole ride (+ left; "
                                         "within the policy's heading.max_yaw_rate)")
+    p.add_argument("--push-only", action="store_const", const=True, default=None,
+                   help="a glide policy pushing every cycle, its glide never entered (what "
+                        "its cost of transport is measured against)")
     p.add_argument("--average-from", type=INDEX, default=None, metavar="ITER",
                    help="a run's policy averaged over its checkpoints from iteration ITER on")
     p.add_argument("--course", choices=COURSES, default=None,

@@ -34,6 +34,9 @@ from skaterl.specs import skateboard as board
 from skaterl.tasks import config as task_config
 
 
+PUSH_ONLY_ENTER = 1e3   # m/s above the command: a glide never entered (condition push_only)
+
+
 def eval_config(policy: Policy, seconds: float, conditions: dict) -> ml_collections.ConfigDict:
     """`ride_config` of the policy's task, each world's clock started at a phase drawn where a
     robot at rest can start it (`Task.rest_start_phases`)."""
@@ -98,6 +101,13 @@ def with_conditions(config, conditions: dict) -> ml_collections.ConfigDict:
             raise ValueError(f"turn = {turn:g} rad/s: beyond the policy's largest yaw-rate "
                              f"command, heading.max_yaw_rate = {top:g} rad/s")
         config.heading.update(turn_rate=(turn, turn), hold_share=0.0)
+    if conditions.get("push_only"):
+        if not config.get("glide", {}).get("enabled", False):
+            raise ValueError("push_only: this policy has no glide to leave out "
+                             "(env.glide.enabled off)")
+        # the rule never sends the foot onto the deck: the same policy pushing every cycle,
+        # what a glide's cost of transport is measured against
+        config.glide.enter = PUSH_ONLY_ENTER
     if "assist" in conditions:
         share, a = conditions["assist"], config.assist
         if not (a.stiffness > 0 or a.damping > 0):
