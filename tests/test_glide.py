@@ -36,7 +36,7 @@ def env():
 
 
 def test_each_cycle_keeps_the_left_sole_where_its_combo_says(stance):
-    spec = glide.Glide(-0.24, 0.05, 0.05)
+    spec = glide.Glide(-0.23, 0.05, 0.05)
     on_deck = glide.deck_foot(stance, spec)
     # on the deck: the right sole's line and height, deck_x behind it
     assert on_deck.y == pytest.approx(stance.right_sole_xy[1] - stance.left_sole_xy[1])
@@ -63,7 +63,7 @@ def test_each_cycle_keeps_the_left_sole_where_its_combo_says(stance):
 
 def test_a_swing_to_or_from_the_deck_clears_its_edge(stance):
     """Wherever the sole is over the deck's width it is at least as high as the deck top."""
-    spec = glide.Glide(-0.24, 0.05, 0.05)
+    spec = glide.Glide(-0.23, 0.05, 0.05)
     deck_line = stance.right_sole_xy[1] - stance.left_sole_xy[1]   # in the foot's y
     overlap = board.DEFAULT.deck_width / 2 + reemc.FOOT_BOX_HALF[1]
     for combo in (1, 3):

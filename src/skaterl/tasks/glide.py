@@ -22,8 +22,8 @@ swing lands) per world, updates them as the clock crosses the decision and the l
 observes both; the policy acts around the combo's table.
 
 On the deck the left sole stands `glide.deck_x` m behind the right one on the deck's line, the
-pelvis over that line (the weight shift's whole half gap), midway between the soles and
-`glide.rise` m taller than the home stance: both legs bent alike. Its swings rise above the deck
+pelvis over that line (the weight shift's whole half gap), over the right sole along the deck
+and `glide.rise` m taller than the home stance. Its swings rise above the deck
 top before they move across its edge and come down beside it only once clear of it. Plain numpy
 for the tables; the rule runs with numpy or jax.numpy (`xp`).
 """
@@ -51,8 +51,8 @@ class Glide:
     clearance: float        # m, a swing's height above the higher of its ends
 
     def __post_init__(self):
-        if not -0.4 < self.deck_x < -0.2:
-            raise ValueError(f"glide.deck_x = {self.deck_x}: must be in (-0.4, -0.2) m, the "
+        if not -0.4 < self.deck_x <= -0.22:
+            raise ValueError(f"glide.deck_x = {self.deck_x}: must be in (-0.4, -0.22] m, the "
                              "left sole behind the right one (0.21 m long) on a 0.8 m deck")
         if not 0 <= self.rise <= 0.1:
             raise ValueError(f"glide.rise = {self.rise}: must be in [0, 0.1] m")
@@ -120,11 +120,12 @@ def deck_foot(stance, glide: Glide, load: float = DECK_LOAD) -> ref.LeftFoot:
                         stance.right_sole_xy[1] - stance.left_sole_xy[1])
 
 
-def deck_pelvis(stance, glide: Glide) -> tuple[float, float, float, float]:
-    """(shift, rise, roll, back) of the pelvis in the glide: over the deck's line, midway
-    between the soles, `rise` taller, level."""
-    return ((stance.left_sole_xy[1] - stance.right_sole_xy[1]) / 2, glide.rise, 0.0,
-            -glide.deck_x / 2)
+def deck_pelvis(stance, glide: Glide) -> tuple[float, float, float]:
+    """(shift, rise, roll) of the pelvis in the glide: over the deck's line (the weight shift's
+    whole half gap), `rise` taller, level. It stays over the right sole along the deck: moved
+    back between the soles, the rider of g1 pitched the deck's nose up 15° as the left foot
+    landed on the tail and fell (docs/reward_audit.md, "The glide")."""
+    return (stance.left_sole_xy[1] - stance.right_sole_xy[1]) / 2, glide.rise, 0.0
 
 
 def _swing(a: ref.LeftFoot, b: ref.LeftFoot, u: float, clearance: float) -> ref.LeftFoot:
@@ -162,57 +163,49 @@ def glide_foot(stance, glide: Glide, combo: int, t: float, speed: float, double_
     return _swing(on_deck, ref.LeftFoot(stroke, 0.0, 0.0), u, glide.clearance)
 
 
-def deck_weights(combo: int, t: float, speed: float, double_support: float,
-                 single_support: float, window: str = "full") -> tuple[float, float]:
+def deck_weight(combo: int, t: float, speed: float, double_support: float,
+                single_support: float, window: str = "full") -> float:
     """How much of the glide's pelvis (`deck_pelvis`) holds at time t (s) of a cycle of
-    `COMBOS[combo]` against the push's: (across, along). Across (its shift, rise and roll) as
-    far as a swing to or from the deck has carried the sole across (a pelvis still rolled over
-    the deck foot cannot reach a sole on the deck's line); along (midway between the soles)
-    eased in over a swing's last `LIFT_EASE_S` onto the deck and out over the
-    `SHIFT_EASE_S` before a lift-off from it, when the right foot takes the weight."""
+    `COMBOS[combo]` against the push's: as far as a swing to or from the deck has carried the
+    sole across (a pelvis still rolled over the deck foot cannot reach a sole on the deck's
+    line), whole on the deck."""
     start, end = COMBOS[combo]
     if start == end:
-        return float(start == "deck"), float(start == "deck")
+        return float(start == "deck")
     period = double_support + single_support
     phase = t % period
     contact = float(ref.contact_time(speed, double_support, window))
     landing = double_support - contact
     if landing <= phase < double_support:            # the stance
-        if start == "ground":
-            return 0.0, 0.0
-        return 1.0, 1.0 - _ease((phase - (double_support - ref.SHIFT_EASE_S))
-                                / ref.SHIFT_EASE_S)
+        return float(start == "deck")
     u = ((phase - double_support) % period) / (period - contact)
     across = _ease((u - 0.25) / 0.5)                 # as `_swing` moves the sole
-    if start == "deck":
-        return 1.0 - across, 0.0
-    since_lift = u * (period - contact)
-    return across, _ease((since_lift - (period - contact - ref.LIFT_EASE_S)) / ref.LIFT_EASE_S)
+    return 1.0 - across if start == "deck" else across
 
 
 def glide_pose(stance, glide: Glide, combo: int, t: float, speed: float,
                double_support: float, single_support: float, shift: float, rise: float,
                roll: float, window: str = "full", hold: float = 0.0):
-    """(foot, shift, rise, roll, back) at time t (s) of a cycle of `COMBOS[combo]`: the push's
-    pelvis (`reference.push_pose`) blended into the glide's by `deck_weights`."""
+    """(foot, shift, rise, roll) at time t (s) of a cycle of `COMBOS[combo]`: the push's
+    pelvis (`reference.push_pose`) blended into the glide's by `deck_weight`."""
     _, moved, up, rolled = ref.push_pose(stance, t, speed, double_support, single_support,
                                          shift, rise, roll, window, hold)
-    across, along = deck_weights(combo, t, speed, double_support, single_support, window)
-    d_shift, d_rise, d_roll, d_back = deck_pelvis(stance, glide)
+    w = deck_weight(combo, t, speed, double_support, single_support, window)
+    d_shift, d_rise, d_roll = deck_pelvis(stance, glide)
     foot = glide_foot(stance, glide, combo, t, speed, double_support, single_support, window)
-    return (foot, moved + (d_shift - moved) * across, up + (d_rise - up) * across,
-            rolled + (d_roll - rolled) * across, d_back * along)
+    return (foot, moved + (d_shift - moved) * w, up + (d_rise - up) * w,
+            rolled + (d_roll - rolled) * w)
 
 
-def _reached(stance, foot, shift, rise, roll, back):
+def _reached(stance, foot, shift, rise, roll):
     """(leg angles, rise) of the pose, its rise cut in quarters where the sole, far behind
     and low early in a swing onto the deck, is out of a risen pelvis's reach."""
     for share in (1.0, 0.75, 0.5, 0.25):
         try:
-            return ref.leg_angles(stance, foot, shift, rise * share, roll, back), rise * share
+            return ref.leg_angles(stance, foot, shift, rise * share, roll), rise * share
         except ValueError:
             pass
-    return ref.leg_angles(stance, foot, shift, 0.0, roll, back), 0.0
+    return ref.leg_angles(stance, foot, shift, 0.0, roll), 0.0
 
 
 def tables(stance, glide: Glide, double_support: float, single_support: float,
@@ -230,10 +223,10 @@ def tables(stance, glide: Glide, double_support: float, single_support: float,
             o, p, b = [], [], []
             for k in range(ref.PHASES):
                 t = k / ref.PHASES * period
-                foot, moved, up, rolled, back = glide_pose(
+                foot, moved, up, rolled = glide_pose(
                     stance, glide, combo, t, speed, double_support, single_support, shift,
                     rise, roll, window, hold)
-                angles, up = _reached(stance, foot, moved, up, rolled, back)
+                angles, up = _reached(stance, foot, moved, up, rolled)
                 o.append(angles - home)
                 p.append((up, rolled))
                 b.append(-(stance.right_sole_xy[1] + moved))

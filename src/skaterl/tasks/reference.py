@@ -207,15 +207,14 @@ def _reachable(stance, foot, shift, rise, roll) -> float:
 
 
 def leg_angles(stance: kinematics.Stance, foot: LeftFoot, shift: float = 0.0,
-               rise: float = 0.0, roll: float = 0.0, back: float = 0.0) -> np.ndarray:
+               rise: float = 0.0, roll: float = 0.0) -> np.ndarray:
     """The 12 leg angles (PAL order) with the left sole at `foot`, the right one at `stance`,
     the pelvis `shift` m towards the right sole (both soles move by +shift in the pelvis
-    frame's y), `back` m back along the heading (both soles move by +back in its x), `rise` m
-    higher and rolled `roll` rad about its forward axis (+: its right side down, over the deck
-    foot), both soles still flat: the ankle rolls undo the pelvis's roll."""
-    soles = {"left": (stance.left_sole_xy[0] + foot.x + back,
-                      stance.left_sole_xy[1] + foot.y + shift, foot.height),
-             "right": (stance.right_sole_xy[0] + back, stance.right_sole_xy[1] + shift,
+    frame's y), `rise` m higher and rolled `roll` rad about its forward axis (+: its right side
+    down, over the deck foot), both soles still flat: the ankle rolls undo the pelvis's roll."""
+    soles = {"left": (stance.left_sole_xy[0] + foot.x, stance.left_sole_xy[1] + foot.y + shift,
+                      foot.height),
+             "right": (stance.right_sole_xy[0], stance.right_sole_xy[1] + shift,
                        stance.right_sole_height)}
     c, s = np.cos(roll), np.sin(roll)
     angles = {}

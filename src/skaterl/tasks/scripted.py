@@ -89,9 +89,8 @@ class Replay:
         g = self.task.config.gait
         pose = (g.double_support, g.single_support, g.weight_shift, g.get("swing_rise", 0.0),
                 g.get("swing_roll", 0.0), g.push_window, g.get("stance_shift", 0.0))
-        back = 0.0
         if motion == "glide" and combo:
-            foot, shift, rise, roll, back = glide.glide_pose(
+            foot, shift, rise, roll = glide.glide_pose(
                 self.stance, glide.Glide.of(self.task.config), combo, t, speed, *pose[:2],
                 *pose[2:])
         else:
@@ -101,12 +100,12 @@ class Replay:
                                  if motion in ("push", "glide") else (0.0, 0.0, 0.0))
         x = speed * t
         q = self.home.copy()
-        q[0] += x - back               # (a glide's pelvis midway between the soles)
+        q[0] += x
         q[1] -= shift                  # the pelvis over towards the deck foot, soles in place,
         q[2] += rise                   # taller and rolled over it (right side down)
         q[3:7] = (np.cos(roll / 2), np.sin(roll / 2), 0.0, 0.0)
         q[self.deck_adr] += x
-        q[self.leg_adr] = leg_angles(self.stance, foot, shift, rise, roll, back)
+        q[self.leg_adr] = leg_angles(self.stance, foot, shift, rise, roll)
         q[self.wheel_adr] = x / board.DEFAULT.wheel_radius
         return q, foot
 

@@ -357,7 +357,7 @@ class Skate(Task):
             "enter": 0.0,        # m/s above the command (cycle-mean deck speed) to glide
             "leave": 0.15,       # m/s below it that ends a glide (choice: the deck loses
                                  # ~0.1 m/s² rolling, a glide of ~1.5 s)
-            "deck_x": -0.24,     # m, the left sole behind the right one along the deck (3 cm
+            "deck_x": -0.23,     # m, the left sole behind the right one along the deck (2 cm
                                  # between them; a 0.8 m deck, its rear axle 0.18 m behind centre)
             "rise": 0.05,        # m, the pelvis above the home stance's height on two legs
             "clearance": 0.05,   # m, a swing to or from the deck above the deck top
