@@ -38,8 +38,9 @@ def env():
 def test_each_cycle_keeps_the_left_sole_where_its_combo_says(stance):
     spec = glide.Glide(-0.23, 0.05, 0.05)
     on_deck = glide.deck_foot(stance, spec)
-    # on the deck: the right sole's line and height, deck_x behind it
-    assert on_deck.y == pytest.approx(stance.right_sole_xy[1] - stance.left_sole_xy[1])
+    # on the deck: deck_x behind the right sole, deck_y to the left of its line, at its height
+    assert on_deck.y == pytest.approx(stance.right_sole_xy[1] - stance.left_sole_xy[1]
+                                      + spec.deck_y)
     assert on_deck.height == stance.right_sole_height
     for speed in (0.2, 0.6, 1.0):
         landing = float(glide.landing_time(speed, DS, "reach"))
@@ -64,7 +65,9 @@ def test_each_cycle_keeps_the_left_sole_where_its_combo_says(stance):
 def test_a_swing_to_or_from_the_deck_clears_its_edge(stance):
     """Wherever the sole is over the deck's width it is at least as high as the deck top."""
     spec = glide.Glide(-0.23, 0.05, 0.05)
-    deck_line = stance.right_sole_xy[1] - stance.left_sole_xy[1]   # in the foot's y
+    # the deck's centre line in the left foot's y (the right sole stands a little left of it)
+    deck_line = (stance.right_sole_xy[1] - stance.left_sole_xy[1]
+                 - scene.right_sole_on_deck_at_home()[1])
     overlap = board.DEFAULT.deck_width / 2 + reemc.FOOT_BOX_HALF[1]
     for combo in (1, 3):
         for speed in (0.2, 1.0):

@@ -21,9 +21,10 @@ wants it. The task keeps `glide_on` (the foot's stance is the deck) and `glide_n
 swing lands) per world, updates them as the clock crosses the decision and the landing, and
 observes both; the policy acts around the combo's table.
 
-On the deck the left sole stands `glide.deck_x` m behind the right one on the deck's line, the
-pelvis over that line (the weight shift's whole half gap), over the right sole along the deck
-and `glide.rise` m taller than the home stance. Its swings rise above the deck
+On the deck the left sole stands `glide.deck_x` m behind the right one and `glide.deck_y` to the
+left of its line, the
+pelvis `glide.shift` m towards the deck foot, over the right sole along the deck and
+`glide.rise` m taller than the home stance. Its swings rise above the deck
 top before they move across its edge and come down beside it only once clear of it. Plain numpy
 for the tables; the rule runs with numpy or jax.numpy (`xp`).
 """
@@ -49,6 +50,8 @@ class Glide:
     deck_x: float           # m, the left sole behind (< 0) the right one along the deck
     rise: float             # m, the pelvis above the home stance's height on the deck
     clearance: float        # m, a swing's height above the higher of its ends
+    shift: float = 0.06     # m, the pelvis from the home stance towards the deck foot there
+    deck_y: float = 0.01    # m, the left sole to the left of the right one's line there
 
     def __post_init__(self):
         if not -0.4 < self.deck_x <= -0.22:
@@ -58,11 +61,18 @@ class Glide:
             raise ValueError(f"glide.rise = {self.rise}: must be in [0, 0.1] m")
         if not 0 < self.clearance <= 0.1:
             raise ValueError(f"glide.clearance = {self.clearance}: must be in (0, 0.1] m")
+        if not 0 <= self.deck_y <= 0.03:
+            raise ValueError(f"glide.deck_y = {self.deck_y}: must be in [0, 0.03] m (both "
+                             "soles, 0.14 m wide, on a 0.21 m deck)")
+        if not 0 <= self.shift <= 0.11:
+            raise ValueError(f"glide.shift = {self.shift}: must be in [0, 0.11] m (0.11: the "
+                             "pelvis over the deck foot)")
 
     @classmethod
     def of(cls, config) -> Glide:
         g = config.glide
-        return cls(float(g.deck_x), float(g.rise), float(g.clearance))
+        return cls(float(g.deck_x), float(g.rise), float(g.clearance), float(g.shift),
+                   float(g.deck_y))
 
 
 def combo_index(on_deck, next_on_deck, xp=np):
@@ -114,18 +124,22 @@ def _ease(u):
 
 
 def deck_foot(stance, glide: Glide, load: float = DECK_LOAD) -> ref.LeftFoot:
-    """The left sole on the deck: `deck_x` behind the right one, on its line, at its height."""
+    """The left sole on the deck: `deck_x` behind the right one and `deck_y` to its left, at
+    its height."""
     return ref.LeftFoot(stance.right_sole_xy[0] - stance.left_sole_xy[0] + glide.deck_x,
                         stance.right_sole_height, load,
-                        stance.right_sole_xy[1] - stance.left_sole_xy[1])
+                        stance.right_sole_xy[1] - stance.left_sole_xy[1] + glide.deck_y)
 
 
 def deck_pelvis(stance, glide: Glide) -> tuple[float, float, float]:
-    """(shift, rise, roll) of the pelvis in the glide: over the deck's line (the weight shift's
-    whole half gap), `rise` taller, level. It stays over the right sole along the deck: moved
-    back between the soles, the rider of g1 pitched the deck's nose up 15° as the left foot
-    landed on the tail and fell (docs/reward_audit.md, "The glide")."""
-    return (stance.left_sole_xy[1] - stance.right_sole_xy[1]) / 2, glide.rise, 0.0
+    """(shift, rise, roll) of the pelvis in the glide: `shift` towards the deck foot, `rise`
+    taller, level, over the right sole along the deck. The default 0.06 m stands the CoM 4 cm
+    left of the right sole, as near the push swing's pose (0.04 m and rolled 0.15 rad: 6 cm) as
+    the left hip's roll reaches with the left sole on the deck's line; over the deck foot (0.11)
+    the CoM stood 6 cm further right than the push had taught the rider, and g2 fell that way.
+    Moved back between the soles, g1 pitched the deck's nose up 15° as the left foot landed on
+    the tail (docs/reward_audit.md, "The glide")."""
+    return glide.shift, glide.rise, 0.0
 
 
 def _swing(a: ref.LeftFoot, b: ref.LeftFoot, u: float, clearance: float) -> ref.LeftFoot:
@@ -163,38 +177,41 @@ def glide_foot(stance, glide: Glide, combo: int, t: float, speed: float, double_
     return _swing(on_deck, ref.LeftFoot(stroke, 0.0, 0.0), u, glide.clearance)
 
 
-def deck_weight(combo: int, t: float, speed: float, double_support: float,
-                single_support: float, window: str = "full") -> float:
+def deck_weights(combo: int, t: float, speed: float, double_support: float,
+                 single_support: float, window: str = "full") -> tuple[float, float]:
     """How much of the glide's pelvis (`deck_pelvis`) holds at time t (s) of a cycle of
-    `COMBOS[combo]` against the push's: as far as a swing to or from the deck has carried the
-    sole across (a pelvis still rolled over the deck foot cannot reach a sole on the deck's
-    line), whole on the deck."""
+    `COMBOS[combo]` against the push's, whole on the deck: (shift and rise, roll). The shift
+    and rise follow the sole across (`_swing`: over the swing's middle half); the roll is taken
+    out before the sole crosses (its first quarter) and put back after (its last), as a pelvis
+    still rolled over the deck foot cannot reach a sole on the deck's line."""
     start, end = COMBOS[combo]
     if start == end:
-        return float(start == "deck")
+        return float(start == "deck"), float(start == "deck")
     period = double_support + single_support
     phase = t % period
     contact = float(ref.contact_time(speed, double_support, window))
     landing = double_support - contact
     if landing <= phase < double_support:            # the stance
-        return float(start == "deck")
+        return float(start == "deck"), float(start == "deck")
     u = ((phase - double_support) % period) / (period - contact)
     across = _ease((u - 0.25) / 0.5)                 # as `_swing` moves the sole
-    return 1.0 - across if start == "deck" else across
+    if start == "deck":
+        return 1.0 - across, 1.0 - _ease((u - 0.75) / 0.25)
+    return across, _ease(u / 0.25)
 
 
 def glide_pose(stance, glide: Glide, combo: int, t: float, speed: float,
                double_support: float, single_support: float, shift: float, rise: float,
                roll: float, window: str = "full", hold: float = 0.0):
     """(foot, shift, rise, roll) at time t (s) of a cycle of `COMBOS[combo]`: the push's
-    pelvis (`reference.push_pose`) blended into the glide's by `deck_weight`."""
+    pelvis (`reference.push_pose`) blended into the glide's by `deck_weights`."""
     _, moved, up, rolled = ref.push_pose(stance, t, speed, double_support, single_support,
                                          shift, rise, roll, window, hold)
-    w = deck_weight(combo, t, speed, double_support, single_support, window)
+    w, level = deck_weights(combo, t, speed, double_support, single_support, window)
     d_shift, d_rise, d_roll = deck_pelvis(stance, glide)
     foot = glide_foot(stance, glide, combo, t, speed, double_support, single_support, window)
     return (foot, moved + (d_shift - moved) * w, up + (d_rise - up) * w,
-            rolled + (d_roll - rolled) * w)
+            rolled + (d_roll - rolled) * level)
 
 
 def _reached(stance, foot, shift, rise, roll):

@@ -173,8 +173,9 @@ def _glide_tables(stance, config):
         return glide.tables(stance, spec, g.double_support, g.single_support, g.push_window,
                             g.weight_shift, g.swing_rise, g.swing_roll, g.stance_shift)
     except ValueError as e:
-        task_config.fail("glide.deck_x / rise / clearance",
-                         (config.glide.deck_x, config.glide.rise, config.glide.clearance),
+        task_config.fail("glide.deck_x / deck_y / rise / clearance / shift",
+                         (config.glide.deck_x, config.glide.deck_y, config.glide.rise,
+                          config.glide.clearance, config.glide.shift),
                          f"the glide cannot stand or swing there: {e}")
 
 
@@ -360,6 +361,8 @@ class Skate(Task):
             "deck_x": -0.23,     # m, the left sole behind the right one along the deck (2 cm
                                  # between them; a 0.8 m deck, its rear axle 0.18 m behind centre)
             "rise": 0.05,        # m, the pelvis above the home stance's height on two legs
+            "deck_y": 0.01,      # m, the left sole to the left of the right one's line
+            "shift": 0.06,       # m, the pelvis towards the deck foot there (`glide.deck_pelvis`)
             "clearance": 0.05,   # m, a swing to or from the deck above the deck top
         }
         # What `deck_roll` charges the roll from (choice): "level", or "turn", the lean whose
