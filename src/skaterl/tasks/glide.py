@@ -103,15 +103,18 @@ def next_on_deck(on_deck, cycle_speed, command_speed, enter: float, leave: float
                     cycle_speed >= command_speed + enter)
 
 
-def update(on_deck, next_deck, phase_before, phase, cycle_speed, command_speed, config, xp=np):
+def update(on_deck, next_deck, phase_before, phase, cycle_speed, command_speed, config, xp=np,
+           allowed=True):
     """(on_deck, next_on_deck) after a control step that took the clock from `phase_before` to
     `phase`: the rule decides `DECIDE_LEAD_S` before the lift-off, and at the landing the foot
-    stands where its swing went. Floats, 0 or 1."""
+    stands where its swing went; never onto the deck in an episode not `allowed` to glide
+    (training's `glide.share`). Floats, 0 or 1."""
     g, glide = config.gait, config.glide
     period = g.double_support + g.single_support
     decide = (g.double_support - DECIDE_LEAD_S) / period
     land = landing_time(command_speed, g.double_support, g.push_window, xp) / period
-    decided = next_on_deck(on_deck, cycle_speed, command_speed, glide.enter, glide.leave, xp)
+    decided = next_on_deck(on_deck, cycle_speed, command_speed, glide.enter, glide.leave,
+                           xp) & allowed
     next_deck = xp.where(crossed(phase_before, phase, decide, xp), decided, next_deck > 0.5)
     on_deck = xp.where(crossed(phase_before, phase, land, xp), next_deck, on_deck > 0.5)
     return on_deck.astype(xp.float32), next_deck.astype(xp.float32)
@@ -142,13 +145,20 @@ def deck_pelvis(stance, glide: Glide) -> tuple[float, float, float]:
     return glide.shift, glide.rise, 0.0
 
 
+def _across(u: float, up: bool) -> float:
+    """How far across (0 → 1) a swing to (`up`) or from the deck has carried the sole at `u`:
+    over [0.3, 0.8] of the swing onto it, once the sole is up, and over [0.2, 0.7] off it,
+    before it comes down."""
+    return _ease((u - 0.3) / 0.5) if up else _ease((u - 0.2) / 0.5)
+
+
 def _swing(a: ref.LeftFoot, b: ref.LeftFoot, u: float, clearance: float) -> ref.LeftFoot:
     """The sole at `u` ∈ [0, 1] of a swing from `a` to `b` that changes height: up first
-    (over the first half) and across over the middle half, or across first and down over the
-    second half, `clearance` above the straight line at mid-swing."""
+    (over the first 40 %) and then across, or across first and down over the last 40 %
+    (`_across`), `clearance` above the straight line at mid-swing."""
     up = b.height > a.height
-    h = _ease(u / 0.5) if up else _ease((u - 0.5) / 0.5)
-    across = _ease((u - 0.25) / 0.5)
+    h = _ease(u / 0.4) if up else _ease((u - 0.6) / 0.4)
+    across = _across(u, up)
     along = (1.0 - np.cos(np.pi * u)) / 2
     return ref.LeftFoot(a.x + (b.x - a.x) * along,
                         a.height + (b.height - a.height) * h + clearance * np.sin(np.pi * u),
@@ -194,10 +204,9 @@ def deck_weights(combo: int, t: float, speed: float, double_support: float,
     if landing <= phase < double_support:            # the stance
         return float(start == "deck"), float(start == "deck")
     u = ((phase - double_support) % period) / (period - contact)
-    across = _ease((u - 0.25) / 0.5)                 # as `_swing` moves the sole
     if start == "deck":
-        return 1.0 - across, 1.0 - _ease((u - 0.75) / 0.25)
-    return across, _ease(u / 0.25)
+        return 1.0 - _across(u, False), 1.0 - _ease((u - 0.75) / 0.25)
+    return _across(u, True), _ease(u / 0.25)
 
 
 def glide_pose(stance, glide: Glide, combo: int, t: float, speed: float,

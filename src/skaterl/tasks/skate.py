@@ -363,7 +363,10 @@ class Skate(Task):
             "rise": 0.05,        # m, the pelvis above the home stance's height on two legs
             "deck_y": 0.01,      # m, the left sole to the left of the right one's line
             "shift": 0.06,       # m, the pelvis towards the deck foot there (`glide.deck_pelvis`)
-            "clearance": 0.05,   # m, a swing to or from the deck above the deck top
+            "clearance": 0.08,   # m, a swing to or from the deck above the deck top
+            # of the training episodes the rule may glide in (drawn per episode; eval: all):
+            # the rest push every cycle, so a rider learning the glide keeps its push
+            "share": 1.0,
         }
         # What `deck_roll` charges the roll from (choice): "level", or "turn", the lean whose
         # steer turns the board at the commanded yaw rate at the commanded speed
@@ -522,6 +525,8 @@ class Skate(Task):
         for key in ("enter", "leave"):
             if not c.glide[key] >= 0:
                 task_config.fail(f"glide.{key}", c.glide[key], "must be ≥ 0 m/s")
+        if not 0 <= c.glide.share <= 1:
+            task_config.fail("glide.share", c.glide.share, "must be in [0, 1] of the episodes")
         if not 0 <= c.heading.hold_share <= 1:
             task_config.fail("heading.hold_share", c.heading.hold_share,
                              "must be in [0, 1] of the episodes")
@@ -547,18 +552,25 @@ class Skate(Task):
                 "heading_target": jax.random.uniform(k_target, minval=h.target_offset[0],
                                                      maxval=h.target_offset[1]),
                 "turn_rate": jnp.where(jax.random.uniform(k_hold) < h.hold_share, 0.0, turn),
-                **self.deck_history_start(jnp), **self.glide_start(jnp)}
+                **self.deck_history_start(jnp), **self.glide_start(jnp, rng)}
 
     def episode_state(self, xp=np):
         return {"off_deck_steps": xp.zeros((), xp.int32), "on_deck": xp.ones((), bool),
                 "heading_target": xp.zeros(()), "turn_rate": xp.zeros(()),
                 **self.deck_history_start(xp), **self.glide_start(xp)}
 
-    def glide_start(self, xp) -> dict:
-        """The glide's state at an episode's start: the left foot on the ground, pushing."""
+    def glide_start(self, xp, rng=None) -> dict:
+        """The glide's state at an episode's start: the left foot on the ground, pushing; and
+        whether the rule may glide in it (a `glide.share` of training's episodes, drawn from
+        `rng`; every episode without one)."""
         if not self.config.glide.enabled:
             return {}
-        return {"glide_on": xp.zeros((), xp.float32), "glide_next": xp.zeros((), xp.float32)}
+        allowed = xp.ones((), bool)
+        if rng is not None:
+            import jax
+            allowed = jax.random.uniform(jax.random.fold_in(rng, 7)) < self.config.glide.share
+        return {"glide_on": xp.zeros((), xp.float32), "glide_next": xp.zeros((), xp.float32),
+                "glide_allowed": allowed}
 
     def glide_combo(self, info, xp):
         """The step's cycle (`glide.COMBOS` index; 0, the push, without a glide)."""
@@ -583,7 +595,8 @@ class Skate(Task):
             before = xp.mod(info["phase"] - self.dt / self.schedule.period, 1.0)
             out["glide_on"], out["glide_next"] = glide.update(
                 info["glide_on"], info["glide_next"], before, info["phase"],
-                history[:, 0].mean(), info["command"][0], self.config, xp)
+                history[:, 0].mean(), info["command"][0], self.config, xp,
+                info["glide_allowed"])
         return out
 
     @property
