@@ -14,12 +14,12 @@ counted from a landing, is one of four `COMBOS` (where the foot stands, where it
 
 The rule (`next_on_deck`) is speed-based, with a hysteresis: `DECIDE_LEAD_S` before each
 lift-off the cycle-mean deck speed (the deck term's window) decides where the coming swing
-lands: on the deck once the board rolls at least `glide.enter` m/s above the command, and a
-glide goes on as long as it rolls no slower than `glide.leave` m/s below it. Decided that early,
-the pelvis has the weight shift's ease (`reference.SHIFT_EASE_S`) to stand where the lift-off
-wants it. The task keeps `glide_on` (the foot's stance is the deck) and `glide_next` (where the
-swing lands) per world, updates them as the clock crosses the decision and the landing, and
-observes both; the policy acts around the combo's table.
+lands: on the deck once the board rolls at least `glide.enter` m/s above the command (< 0:
+below it), and a glide goes on as long as it rolls no slower than `glide.leave` m/s below
+it. Decided that early, the pelvis has the weight shift's ease (`reference.SHIFT_EASE_S`) to
+stand where the lift-off wants it. The task keeps `glide_on` (the foot's stance is the deck)
+and `glide_next` (where the swing lands) per world, updates them as the clock crosses the
+decision and the landing, and observes both; the policy acts around the combo's table.
 
 On the deck the left sole stands `glide.deck_x` m behind the right one and `glide.deck_y` to the
 left of its line, the
@@ -97,8 +97,8 @@ def crossed(before, after, at, xp=np):
 
 def next_on_deck(on_deck, cycle_speed, command_speed, enter: float, leave: float, xp=np):
     """Where the coming swing lands (True: the deck), from the cycle-mean deck speed: onto the
-    deck at `enter` m/s above the command or faster, a glide on while no slower than `leave`
-    below it."""
+    deck at `enter` m/s above the command (< 0: below it) or faster, a glide on while no
+    slower than `leave` below it."""
     return xp.where(xp.asarray(on_deck) > 0.5, cycle_speed >= command_speed - leave,
                     cycle_speed >= command_speed + enter)
 

@@ -355,7 +355,10 @@ class Skate(Task):
         # table; `glide_foot_surface` pays the foot on the surface the cycle wants it on.
         config.glide = {
             "enabled": False,
-            "enter": 0.0,        # m/s above the command (cycle-mean deck speed) to glide
+            # m/s above the command (cycle-mean deck speed; < 0: below it) to glide. At 0 g4
+            # rode its deck just under the command, where the rule never glides, for 2 % of
+            # the deck term (σ 0.02): −0.05 costs it 12 % to stay out of the glide
+            "enter": -0.05,
             "leave": 0.15,       # m/s below it that ends a glide (choice: the deck loses
                                  # ~0.1 m/s² rolling, a glide of ~1.5 s)
             "deck_x": -0.23,     # m, the left sole behind the right one along the deck (2 cm
@@ -522,9 +525,12 @@ class Skate(Task):
         if c.glide.enabled and self.reference is None:
             task_config.fail("glide.enabled", True, "a glide acts around the push's reference "
                              "(set reference = push)")
-        for key in ("enter", "leave"):
-            if not c.glide[key] >= 0:
-                task_config.fail(f"glide.{key}", c.glide[key], "must be ≥ 0 m/s")
+        if not c.glide.leave >= 0:
+            task_config.fail("glide.leave", c.glide.leave, "must be ≥ 0 m/s")
+        if not c.glide.enter >= -c.glide.leave:
+            task_config.fail("glide.enter", c.glide.enter,
+                             f"must be ≥ −glide.leave ({-c.glide.leave:g} m/s): a glide entered "
+                             "must not end at once")
         if not 0 <= c.glide.share <= 1:
             task_config.fail("glide.share", c.glide.share, "must be in [0, 1] of the episodes")
         if not 0 <= c.heading.hold_share <= 1:
