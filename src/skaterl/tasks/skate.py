@@ -9,6 +9,8 @@ above 0.53 m/s the left foot lands later, as long as its stroke reaches (`gait.p
 the right foot is always in stance. Rewards: the walking terms with
 their weights (the two clock terms re-weighted) plus the paper's five deck terms and an air
 time. The episode ends on a fall or when the right foot has been off the deck for too long.
+With `glide.enabled` the left foot also glides on the deck once the board is fast enough
+(`tasks.glide`).
 """
 
 from __future__ import annotations
