@@ -112,6 +112,24 @@ def test_a_joystick_turn_turns_the_heading_target_and_is_fed_forward():
     np.testing.assert_array_equal(state.metrics["turn_rate"], turn)
 
 
+def test_a_slow_board_holds_its_heading_with_a_stiffer_gain():
+    """`heading.gain_at_rest` / `gain_speed`: the heading gain is `gain` from `gain_speed` up
+    and rises linearly below it (gain 1, 3 at rest, from 0.4 m/s: 2 at 0.2 m/s), and the
+    yaw-rate command a slow board is steered by uses it."""
+    config = _quiet("skate", reference="none")
+    config.heading.update(gain=1.0, gain_at_rest=3.0, gain_speed=0.4,
+                          target_offset=(0.05, 0.05))
+    config.command.lin_vel_x = (0.2, 0.2)
+    env = tasks.make("skate", config)
+    gains = [float(env.task.heading_gain(jnp.asarray(v), jnp)) for v in (0.0, 0.2, 0.4, 0.8)]
+    np.testing.assert_allclose(gains, [3.0, 2.0, 1.0, 1.0], rtol=1e-6)
+    state = env.reset(jax.random.PRNGKey(0))
+    before, state = state, env.step(state, jnp.zeros(12))
+    error = float(before.info["heading_target"]) - float(state.metrics["heading"])
+    assert abs(error) > 0.03
+    assert float(state.metrics["yaw_rate_command"]) == pytest.approx(2.0 * error, abs=1e-5)
+
+
 def test_a_turn_is_bounded_by_its_radius_and_the_deck_roll_charged_from_its_lean():
     """`heading.min_turn_radius` holds the yaw-rate command within speed / radius (0.3 rad/s
     asked at 0.4 m/s over 2 m: 0.2), and `reward.deck_roll_reference` "turn" charges the roll
@@ -478,6 +496,8 @@ def test_shoves_change_the_base_velocity_when_switched_on():
                                           r"±heading.max_yaw_rate \(0.3 rad/s\)"),
     ({"heading.hold_share": 1.5}, r"heading.hold_share = 1.5: must be in \[0, 1\]"),
     ({"heading.min_turn_radius": -1.0}, r"heading.min_turn_radius = -1.0: must be ≥ 0 m"),
+    ({"heading.gain_speed": 0.0}, r"heading.gain_speed = 0.0: must be > 0 m/s"),
+    ({"heading.gain_at_rest": -1.0}, r"heading.gain_at_rest = -1.0: must be ≥ 0"),
     ({"reward.deck_roll_reference": "tilt"}, r"reward.deck_roll_reference = 'tilt': choose "
                                               r"one of level, turn"),
     ({"shoves.free_foot_indicator": 0.5}, r"shoves.free_foot_indicator = 0.5: must be in "

@@ -339,6 +339,12 @@ class Skate(Task):
             # clipped, so the policy observes where the board should turn.
             "target_offset": (-0.2, 0.2),   # rad
             "gain": 1.0,                    # (rad/s) per rad
+            # A slow board needs a stiffer hold: at gain 1 a 5° error asks 0.087 rad/s, a turn
+            # s39 did not take at 0.2 m/s (drift 15°/10 m; 4.3 at gain 2, docs/reward_audit.md).
+            # Below `gain_speed` (m/s) the gain rises linearly in the falling commanded speed,
+            # to `gain_at_rest` at 0 m/s ((rad/s) per rad; = gain: one gain at every speed).
+            "gain_at_rest": 1.0,
+            "gain_speed": 0.4,
             "max_yaw_rate": 0.3,            # rad/s
             # A joystick's turn: the target turns at a rate drawn per episode from `turn_rate`
             # (rad/s), 0 in a `hold_share` of the episodes (heading hold), and the command
@@ -506,7 +512,7 @@ class Skate(Task):
             task_config.fail("reward.deck_tracking_sigma", c.reward.deck_tracking_sigma,
                              "must be > 0")
         task_config.check_range("heading.target_offset", c.heading.target_offset)
-        for key in ("gain", "max_yaw_rate"):
+        for key in ("gain", "gain_at_rest", "max_yaw_rate"):
             if not c.heading[key] >= 0:
                 task_config.fail(f"heading.{key}", c.heading[key], "must be ≥ 0")
         task_config.check_range("heading.turn_rate", c.heading.turn_rate)
@@ -514,6 +520,9 @@ class Skate(Task):
             task_config.fail("heading.turn_rate", c.heading.turn_rate,
                              f"must lie within ±heading.max_yaw_rate ({c.heading.max_yaw_rate} "
                              "rad/s), the largest yaw rate the policy is commanded")
+        if not c.heading.gain_speed > 0:
+            task_config.fail("heading.gain_speed", c.heading.gain_speed,
+                             "must be > 0 m/s, the speed from which the gain is heading.gain")
         if not c.heading.min_turn_radius >= 0:
             task_config.fail("heading.min_turn_radius", c.heading.min_turn_radius,
                              "must be ≥ 0 m (0: no bound)")
@@ -690,16 +699,25 @@ class Skate(Task):
         weight = xp.clip((self.swing(info, xp)[0] + 1.0) / 2.0, 0.0, 1.0)
         return com_beside_deck(r, xp, deck_yaw), rate, across, weight
 
+    def heading_gain(self, speed, xp):
+        """(rad/s) per rad of heading error at a commanded speed (m/s): `heading.gain` from
+        `heading.gain_speed` up, rising linearly below it to `heading.gain_at_rest` at 0."""
+        h = self.config.heading
+        below = 1.0 - xp.minimum(xp.abs(speed) / h.gain_speed, 1.0)
+        return h.gain + (h.gain_at_rest - h.gain) * below
+
     def steer(self, r, info, xp):
         """ψ̇_cmd = clip(ψ̇_turn + gain · wrap(ψ_target − ψ_deck), ±max): the board holds its
         heading, or turns at the joystick's rate ψ̇_turn (`info["turn_rate"]`) while its target
-        turns with it (`track`)."""
+        turns with it (`track`); the gain as `heading_gain` at the commanded speed."""
         h = self.config.heading
         _, _, deck_yaw = roll_pitch_yaw(r.task["deck_quat"], xp)
+        speed = info["command"][0]
         top = h.max_yaw_rate
         if h.min_turn_radius > 0:
-            top = xp.minimum(top, xp.abs(info["command"][0]) / h.min_turn_radius)
-        yaw_rate = heading_yaw_rate_command(info["heading_target"], deck_yaw, h.gain, top, xp,
+            top = xp.minimum(top, xp.abs(speed) / h.min_turn_radius)
+        yaw_rate = heading_yaw_rate_command(info["heading_target"], deck_yaw,
+                                            self.heading_gain(speed, xp), top, xp,
                                             info["turn_rate"])
         return xp.concatenate([info["command"][:2], xp.asarray(yaw_rate)[None]])
 
