@@ -109,8 +109,9 @@ def test_saved_policy_folder_loads_back_identically(smoke_policy, exported):
 PARITY_TOLERANCE = {"position": 1e-6, "velocity": 5e-6, "clock": 5e-5, "command": 1e-6,
                     "action": 0.0}
 # Per-step metrics, relative to max(1, |value|); the swing indicator (the clock through its
-# smooth edges) 6e-5, every other metric under 2e-7.
-METRIC_TOLERANCE, SWING_TOLERANCE = 1e-6, 2e-4
+# smooth edges) 6e-5, the yaw-rate command (steered from that float32 heading target and the
+# deck's float32 yaw) 1.0e-6 with 4348 as it topples, every other metric under 3e-7.
+METRIC_TOLERANCE, SWING_TOLERANCE, YAW_COMMAND_TOLERANCE = 1e-6, 2e-4, 3e-6
 
 
 def _parity_setup():
@@ -134,7 +135,7 @@ def test_the_shipped_skater_stays_up_pushes_on_the_clock_and_rolls_the_board():
     stays up, its left foot follows the clock, in the air most of each swing and down about
     once a cycle, and the board rolls at the commanded speed ± 0.15 m/s."""
     shipped = policy.load(None)
-    assert shipped.meta["provenance"]["run"] == "skate-s33"
+    assert shipped.meta["provenance"]["run"] == "skate-s42"
     rows = evaluate.evaluate(shipped, speeds=(0.2, 0.6), episodes=4, seconds=8.0)["rows"]
     for speed, row in rows.items():
         assert row["survival_rate"] == 1.0
@@ -229,6 +230,7 @@ def test_deploy_runner_builds_the_tasks_observation_clock_and_metrics_over_5s():
     assert set(worst_metric) >= {"deck_speed", "right_foot_on_deck", "left_swing", "speed",
                                  "left_foot_contact", "heading", "torque_rms"}
     assert worst_metric.pop("left_swing") <= SWING_TOLERANCE
+    assert worst_metric.pop("yaw_rate_command") <= YAW_COMMAND_TOLERANCE
     assert max(worst_metric.values()) <= METRIC_TOLERANCE, worst_metric
     assert on_deck_seen == {0.0, 1.0}                # it stood on the deck, then fell off
     np.testing.assert_allclose(runner.info["command"], np.asarray(state.info["command"]),

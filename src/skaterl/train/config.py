@@ -63,7 +63,7 @@ def _run(**changes) -> dict:
     return run
 
 
-# The shipped skater's recipe (`resume/skate-s33`, iteration 3969; README, "The shipped
+# The shipped skater's recipe (`resume/skate-s42`, iteration 4348; README, "The shipped
 # policy"), as the cpu preset's skate stages: each is a `--set` the run was resumed with, at the
 # env steps where it was (40,960 a cpu iteration). It starts with training's hand on the CoM
 # (`env.assist`, whole to 6M steps and faded out by 26M) and a critic on the observation alone;
@@ -85,8 +85,16 @@ SKATE_CPU_STAGES = (
     "140083200 env.sim_dt=0.002",                            # s31: a 2 ms physics step
     "148971520 env.observe_roll_pitch_rate=True",            # s32: the gyro's tilt rates
     "159866880 env.noslip_iterations=10",                    # s33: no creep across the tape
+    # s36: more shoves, none past what the board can hold ("Shoves to the push foot's side")
+    "162570240 env.shoves.speed=(0.2,0.5) env.shoves.interval=(3.0,6.0)",
+    "166297600 env.shoves.free_yaw_s=1.0 env.shoves.free_foot_s=1.0",   # s37: let be after one
+    "169451520 env.reward.deck_tracking_sigma=0.02",         # s38: a narrower deck kernel
+    # s39: the deck's roll charged from the lean the commanded turn needs
+    "172523520 env.reward.deck_roll_reference=turn env.heading.min_turn_radius=1.0",
+    # s42: a stiffer heading hold below 0.4 m/s ("A heading gain that rises as the board slows")
+    "175800320 env.heading.gain_at_rest=3.0 env.heading.target_offset=(-0.1,0.1)",
 )
-SKATE_CPU_STEPS = 162_570_240                                # s33's 3969
+SKATE_CPU_STEPS = 178_094_080                                # s42's 4348
 
 
 def make_config(task: str = "skate", preset: str = "cpu",
