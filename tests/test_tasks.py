@@ -130,6 +130,30 @@ def test_a_slow_board_holds_its_heading_with_a_stiffer_gain():
     assert float(state.metrics["yaw_rate_command"]) == pytest.approx(2.0 * error, abs=1e-5)
 
 
+def test_a_turn_bounded_by_the_decks_own_speed_waits_for_the_board_to_roll():
+    """`heading.radius_speed` "deck": `min_turn_radius` bounds the command by the deck's mean
+    speed over the deck term's window, not the commanded one, so a board started at rest is
+    asked no turn and its heading target stays; once it rolls at 0.6 m/s, a 1.2 m radius
+    allows the whole 0.5 rad/s turn, and the target turns with it. "command" asks it at rest."""
+    def first_step(radius_speed, deck_speed=0.0):
+        config = _quiet("skate", reference="none")
+        config.heading.update(turn_rate=(0.5, 0.5), hold_share=0.0, target_offset=(0.0, 0.0),
+                              max_yaw_rate=0.6, min_turn_radius=1.2, radius_speed=radius_speed)
+        config.command.lin_vel_x = (0.6, 0.6)
+        env = tasks.make("skate", config)
+        state = env.reset(jax.random.PRNGKey(0))
+        history = state.info["deck_velocity_history"].at[:, 0].set(deck_speed)
+        state = state.replace(info={**state.info, "deck_velocity_history": history})
+        after = env.step(state, jnp.zeros(12))
+        return float(after.metrics["yaw_rate_command"]), float(after.info["heading_target"])
+
+    assert first_step("deck") == (0.0, 0.0)
+    command, target = first_step("deck", deck_speed=0.6)
+    assert command == pytest.approx(0.5, abs=0.02) and target == pytest.approx(0.5 * 0.02)
+    command, target = first_step("command")
+    assert command == pytest.approx(0.5, abs=0.02) and target == pytest.approx(0.5 * 0.02)
+
+
 def test_a_turn_is_bounded_by_its_radius_and_the_deck_roll_charged_from_its_lean():
     """`heading.min_turn_radius` holds the yaw-rate command within speed / radius (0.3 rad/s
     asked at 0.4 m/s over 2 m: 0.2), and `reward.deck_roll_reference` "turn" charges the roll
@@ -497,6 +521,8 @@ def test_shoves_change_the_base_velocity_when_switched_on():
     ({"heading.hold_share": 1.5}, r"heading.hold_share = 1.5: must be in \[0, 1\]"),
     ({"heading.min_turn_radius": -1.0}, r"heading.min_turn_radius = -1.0: must be ≥ 0 m"),
     ({"heading.gain_speed": 0.0}, r"heading.gain_speed = 0.0: must be > 0 m/s"),
+    ({"heading.radius_speed": "wheels"}, r"heading.radius_speed = 'wheels': choose one of "
+                                          r"command, deck"),
     ({"heading.gain_at_rest": -1.0}, r"heading.gain_at_rest = -1.0: must be ≥ 0"),
     ({"reward.deck_roll_reference": "tilt"}, r"reward.deck_roll_reference = 'tilt': choose "
                                               r"one of level, turn"),

@@ -183,6 +183,7 @@ def _glide_tables(stance, config):
 
 SWING_SPEED_TOUCHING = ("zero", "over_deck")   # `reward.left_swing_speed_touching`
 DECK_ROLL_REFERENCES = ("level", "turn")          # `reward.deck_roll_reference`
+RADIUS_SPEEDS = ("command", "deck")               # `heading.radius_speed`
 
 
 class Skate(Task):
@@ -355,6 +356,12 @@ class Skate(Task):
             # radius, the tightest turn a rider is asked for (0: no bound but `max_yaw_rate`).
             # A board at 0.2 m/s cannot turn at 0.5 rad/s (0.4 m).
             "min_turn_radius": 0.0,
+            # (choice) The speed that radius bounds the command by: "command" (the commanded
+            # speed, as s39–s42 trained) or "deck" (the deck's mean forward speed over the deck
+            # term's window): a board at rest is asked no turn, and the joystick's target
+            # turns no faster than the board can. t1's rides, started at rest, were commanded
+            # the whole 0.5 rad/s from the first step and fell (docs/reward_audit.md, "t1").
+            "radius_speed": "command",
         }
         # The glide (`tasks.glide`, issue 15; off by default): where the board rolls fast
         # enough the left foot's swing lands on the deck behind the right one, and stays there
@@ -526,6 +533,9 @@ class Skate(Task):
         if not c.heading.min_turn_radius >= 0:
             task_config.fail("heading.min_turn_radius", c.heading.min_turn_radius,
                              "must be ≥ 0 m (0: no bound)")
+        if c.heading.radius_speed not in RADIUS_SPEEDS:
+            task_config.fail("heading.radius_speed", c.heading.radius_speed,
+                             f"choose one of {', '.join(RADIUS_SPEEDS)}")
         if c.reward.deck_roll_reference not in DECK_ROLL_REFERENCES:
             task_config.fail("reward.deck_roll_reference", c.reward.deck_roll_reference,
                              f"choose one of {', '.join(DECK_ROLL_REFERENCES)}")
@@ -606,7 +616,7 @@ class Skate(Task):
         velocity = to_heading(r.task["deck_linvel"], r.yaw, xp)[:2]
         history = xp.concatenate([velocity[None], info["deck_velocity_history"][:-1]])
         out = {"deck_velocity_history": history,
-               "heading_target": info["heading_target"] + info["turn_rate"] * self.dt}
+               "heading_target": info["heading_target"] + self.joystick_turn(info, xp) * self.dt}
         if self.config.glide.enabled:
             # the clock at the step's end; `glide.update` decides on its crossings
             before = xp.mod(info["phase"] - self.dt / self.schedule.period, 1.0)
@@ -706,19 +716,34 @@ class Skate(Task):
         below = 1.0 - xp.minimum(xp.abs(speed) / h.gain_speed, 1.0)
         return h.gain + (h.gain_at_rest - h.gain) * below
 
+    def turn_top(self, info, xp):
+        """The largest yaw-rate command this step (rad/s): `heading.max_yaw_rate`, held within
+        the `heading.radius_speed` speed over `heading.min_turn_radius` where that is > 0."""
+        h = self.config.heading
+        if not h.min_turn_radius > 0:
+            return h.max_yaw_rate
+        speed = (info["command"][0] if h.radius_speed == "command"
+                 else info["deck_velocity_history"][:, 0].mean())
+        return xp.minimum(h.max_yaw_rate, xp.abs(speed) / h.min_turn_radius)
+
+    def joystick_turn(self, info, xp):
+        """The joystick's turn rate the heading target turns at and the command feeds forward:
+        `info["turn_rate"]`, held within `turn_top` where `heading.radius_speed` is "deck"."""
+        if self.config.heading.radius_speed == "command":
+            return info["turn_rate"]
+        top = self.turn_top(info, xp)
+        return xp.clip(info["turn_rate"], -top, top)
+
     def steer(self, r, info, xp):
         """ψ̇_cmd = clip(ψ̇_turn + gain · wrap(ψ_target − ψ_deck), ±max): the board holds its
-        heading, or turns at the joystick's rate ψ̇_turn (`info["turn_rate"]`) while its target
-        turns with it (`track`); the gain as `heading_gain` at the commanded speed."""
-        h = self.config.heading
+        heading, or turns at the joystick's rate ψ̇_turn (`joystick_turn`) while its target
+        turns with it (`track`); the gain as `heading_gain` at the commanded speed, the bound
+        `turn_top`."""
         _, _, deck_yaw = roll_pitch_yaw(r.task["deck_quat"], xp)
-        speed = info["command"][0]
-        top = h.max_yaw_rate
-        if h.min_turn_radius > 0:
-            top = xp.minimum(top, xp.abs(speed) / h.min_turn_radius)
         yaw_rate = heading_yaw_rate_command(info["heading_target"], deck_yaw,
-                                            self.heading_gain(speed, xp), top, xp,
-                                            info["turn_rate"])
+                                            self.heading_gain(info["command"][0], xp),
+                                            self.turn_top(info, xp), xp,
+                                            self.joystick_turn(info, xp))
         return xp.concatenate([info["command"][:2], xp.asarray(yaw_rate)[None]])
 
     def turn_lean(self, command, xp):
