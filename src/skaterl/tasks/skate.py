@@ -360,7 +360,8 @@ class Skate(Task):
             # speed, as s39–s42 trained) or "deck" (the deck's mean forward speed over the deck
             # term's window): a board at rest is asked no turn, and the joystick's target
             # turns no faster than the board can. t1's rides, started at rest, were commanded
-            # the whole 0.5 rad/s from the first step and fell (docs/reward_audit.md, "t1").
+            # the whole 0.5 rad/s from the first step and fell (docs/reward_audit.md, "A first
+            # turning run (t1)"; t2 turns with "deck").
             "radius_speed": "command",
         }
         # The glide (`tasks.glide`, issue 15; off by default): where the board rolls fast
