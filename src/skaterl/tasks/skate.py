@@ -727,12 +727,13 @@ class Skate(Task):
                  else info["deck_velocity_history"][:, 0].mean())
         return xp.minimum(h.max_yaw_rate, xp.abs(speed) / h.min_turn_radius)
 
-    def joystick_turn(self, info, xp):
+    def joystick_turn(self, info, xp, top=None):
         """The joystick's turn rate the heading target turns at and the command feeds forward:
-        `info["turn_rate"]`, held within `turn_top` where `heading.radius_speed` is "deck"."""
+        `info["turn_rate"]`, held within `turn_top` (`top`, where the caller has it) where
+        `heading.radius_speed` is "deck"."""
         if self.config.heading.radius_speed == "command":
             return info["turn_rate"]
-        top = self.turn_top(info, xp)
+        top = self.turn_top(info, xp) if top is None else top
         return xp.clip(info["turn_rate"], -top, top)
 
     def steer(self, r, info, xp):
@@ -741,10 +742,10 @@ class Skate(Task):
         turns with it (`track`); the gain as `heading_gain` at the commanded speed, the bound
         `turn_top`."""
         _, _, deck_yaw = roll_pitch_yaw(r.task["deck_quat"], xp)
+        top = self.turn_top(info, xp)
         yaw_rate = heading_yaw_rate_command(info["heading_target"], deck_yaw,
-                                            self.heading_gain(info["command"][0], xp),
-                                            self.turn_top(info, xp), xp,
-                                            self.joystick_turn(info, xp))
+                                            self.heading_gain(info["command"][0], xp), top, xp,
+                                            self.joystick_turn(info, xp, top))
         return xp.concatenate([info["command"][:2], xp.asarray(yaw_rate)[None]])
 
     def turn_lean(self, command, xp):
