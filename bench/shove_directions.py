@@ -17,6 +17,15 @@ v moves it by v/ω. A shove to the right, with the left foot up or behind, has o
 to stop it on; it can no longer be held once v/ω passes the right wheels' line (ω and that
 margin, measured on the ride, are printed); one to the left, past the left wheels' line, needs
 the push foot down on the ground (or the board turned under the CoM).
+
+Each ride's own capture point is then taken at its shove: the CoM beside the deck's line, plus
+its velocity across the line (the step before, and the shove's part across) over ω. A shove
+whose capture point lands past the right wheels' line is one no rider holds on this deck: the
+left foot cannot get to that side of the deck foot, so only stepping off the board (which ends
+a ride) or a turn that rolls the wheels under the CoM is left. The rides are split by it, and
+for training's shove schedule (`--interval`, the policy's own by default; 20 s rides) the
+bench prints the share of rides with no such shove: the most any rider on this deck could
+ride out, if every shove of that size fell like these.
 """
 
 from __future__ import annotations
@@ -58,6 +67,8 @@ def main() -> None:
     parser.add_argument("--at", type=float, default=6.0, help="s, the first shove time")
     parser.add_argument("--after", type=float, default=6.0, help="s up after it to count")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--interval", type=float, nargs=2, default=None,
+                        help="s between shoves for the 20 s bound (default: the policy's)")
     args = parser.parse_args()
     pol = policies.load(args.source)
     seconds = args.at + 1.75 + args.after
@@ -91,7 +102,8 @@ def main() -> None:
         def step(state, i):
             state = shove(state, (i == jnp.asarray(shove_step)).astype(jnp.float32))
             state = jax.vmap(env.step)(state, act(state.obs))
-            out = {k: state.metrics[k] for k in ("terminated", "com_beside_deck")}
+            out = {k: state.metrics[k] for k in ("terminated", "com_beside_deck",
+                                                 "left_foot_contact")}
             out["phase"] = state.info["phase"]
             return state, (out, state.pipeline_state.measurements.qpos)
 
@@ -143,6 +155,42 @@ def main() -> None:
                 row.append(f"{up[cell].mean():6.2f}" if cell.any() else "     –")
             print(f"{s:.2f} m/s, shove {v:.2f} m/s | "
                   + " ".join(f"{t:5.2f}s" for t in at) + f"\n{'':22}| {' '.join(row)}")
+
+    # each ride's own capture point at its shove, across the deck's line (+ left): the CoM the
+    # step before, its rate over the step before that, and the shove's part across
+    i = np.arange(n)
+    before_step = np.maximum(shove_step - 1, 1)
+    com = records["com_beside_deck"]
+    rate = (com[i, before_step] - com[i, before_step - 1]) / dt
+    capture = com[i, before_step] + (rate + grid[:, 1] * np.sin(grid[:, 2])) / omega
+    past_right = capture < -board.DEFAULT.track / 2
+    left_up = records["left_foot_contact"][i, before_step] < 0.5
+    low, high = args.interval or tuple(config.shoves.interval)
+    counts = shove_counts(low, high, 20.0, np.random.default_rng(args.seed))
+    print(f"\nby where the shove puts the capture point (each ride's own, at its shove): past the "
+          f"right wheels' line, the deck foot's outside edge, which the deck alone cannot hold, "
+          f"or inside it; and the share of 20 s rides under shoves every {low:g}–{high:g} s "
+          f"(mean {counts.mean():.1f} shoves) that meet none past the line:")
+    for s in args.speeds:
+        for v in args.sizes:
+            cell = (grid[:, 0] == s) & (grid[:, 1] == v) & before
+            out, ins = cell & past_right, cell & ~past_right
+            share = out.sum() / cell.sum()
+            print(f"{s:.2f} m/s, shove {v:.2f} m/s | past the line {share:.2f} of the shoves "
+                  f"({(out & left_up).sum()} of {out.sum()} with the left foot up), up "
+                  f"{args.after:.0f} s later {_mean(up[out])}; inside it {_mean(up[ins])} | "
+                  f"rides with none past it: {np.mean((1 - share) ** counts):.2f}")
+
+
+def _mean(x) -> str:
+    return f"{x.mean():.2f}" if x.size else "–"
+
+
+def shove_counts(low: float, high: float, seconds: float, rng, episodes: int = 100_000):
+    """Shoves in a ride of `seconds` when each comes U(low, high) s after the one before (the
+    first after the episode's start), as `Task._maybe_shove` spaces them."""
+    times = np.cumsum(rng.uniform(low, high, (episodes, int(seconds / low) + 1)), axis=1)
+    return (times < seconds).sum(axis=1)
 
 
 if __name__ == "__main__":

@@ -51,6 +51,20 @@ def test_path_length_follows_a_turn_and_stops_at_the_first_fall():
     assert metrics.path_length(x, y, alive)[0] == pytest.approx(np.pi / 2, rel=1e-3)
 
 
+def test_a_shove_is_ridden_out_when_the_ride_outlasts_its_window():
+    shoved = np.zeros((3, 20))
+    shoved[0, [2, 16]] = 1        # lasts all 20 steps: the first ridden, the second too late
+    shoved[1, [3, 9]] = 1         # ends at step 10: the first ridden out, the second not
+    shoved[2, [1, 15]] = 1        # ends at step 4; the shove at 15 came after it
+    alive = np.ones((3, 20))
+    alive[1, 11:] = 0.0
+    alive[2, 5:] = 0.0
+    terminated = np.array([False, True, True])
+    count, share = metrics.shoves_ridden(shoved, alive, terminated, steps=5)
+    assert count == pytest.approx(5 / 3)       # the shove after a fall is not one it met
+    assert share == pytest.approx(2 / 4)       # ridden: [0, 2] and [1, 3]; felled: [1, 9], [2, 1]
+
+
 def test_a_trailing_run_counts_back_from_each_worlds_last_live_step():
     flags = np.array([[0, 1, 1, 1, 0, 0], [1, 1, 1, 1, 1, 1], [1, 0, 1, 1, 1, 1],
                       [0, 0, 0, 0, 0, 0]], float)

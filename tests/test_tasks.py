@@ -154,6 +154,33 @@ def test_a_turn_bounded_by_the_decks_own_speed_waits_for_the_board_to_roll():
     assert command == pytest.approx(0.5, abs=0.02) and target == pytest.approx(0.5 * 0.02)
 
 
+def test_with_turn_with_command_each_new_command_brings_a_new_turn():
+    """`heading.turn_with_command`: the joystick's turn is drawn again each time the command is
+    (every `command.resample_every` steps), the heading target turning on from where it is;
+    without it one turn holds the whole episode."""
+    def turns(redraw):
+        config = _quiet("skate", reference="none")
+        config.heading.update(turn_rate=(-0.5, 0.5), hold_share=0.0, max_yaw_rate=0.6,
+                              turn_with_command=redraw)
+        config.command.resample_every = 4
+        env = tasks.make("skate", config)
+        state, step, out = env.reset(jax.random.PRNGKey(3)), jax.jit(env.step), []
+        for _ in range(11):
+            state = step(state, jnp.zeros(12))
+            out.append((float(state.info["turn_rate"]), float(state.info["heading_target"])))
+        return np.array(out)
+
+    held, redrawn = turns(False), turns(True)
+    assert np.all(held[:, 0] == held[0, 0]) and held[0, 0] != 0.0
+    # steps 1–3 keep the first turn; the 4th step's command and turn are new, and so on
+    np.testing.assert_array_equal(redrawn[:3, 0], held[:3, 0])
+    blocks = redrawn[3:, 0].reshape(2, 4)
+    assert np.all(blocks == blocks[:, :1]) and len(set(redrawn[[0, 3, 7], 0])) == 3
+    assert np.all(np.abs(redrawn[:, 0]) <= 0.5)
+    # the target turns at the rate the step began with, on from where the last turn left it
+    np.testing.assert_allclose(np.diff(redrawn[:, 1]), redrawn[:-1, 0] * 0.02, atol=1e-6)
+
+
 def test_a_turn_is_bounded_by_its_radius_and_the_deck_roll_charged_from_its_lean():
     """`heading.min_turn_radius` holds the yaw-rate command within speed / radius (0.3 rad/s
     asked at 0.4 m/s over 2 m: 0.2), and `reward.deck_roll_reference` "turn" charges the roll
@@ -487,6 +514,38 @@ def test_just_after_a_shove_the_yaw_rate_terms_let_the_rider_turn(task, turn):
         np.testing.assert_array_equal(freed[k], held[k])          # every other term alike
 
 
+def test_just_after_a_shove_the_deck_roll_is_charged_from_the_boards_own_turn():
+    """`shoves.free_roll`: within `free_yaw_s` of each shove the deck-roll term charges the
+    roll from the lean of the board's own turn (at rest, none), not from the lean of the
+    commanded 0.3 rad/s turn at 0.6 m/s; outside the window, and every other term, alike."""
+    def run(free_roll):
+        config = _quiet("skate", reference="none")
+        config.shoves.update(enabled=True, interval=(0.2, 0.2), speed=(0.0, 0.0),
+                             free_yaw_s=0.1, free_roll=free_roll)
+        config.heading.update(turn_rate=(0.3, 0.3), hold_share=0.0, max_yaw_rate=0.6)
+        config.command.lin_vel_x = (0.6, 0.6)
+        config.reward.deck_roll_reference = "turn"
+        env = tasks.make("skate", config)
+        state, step, ages, terms = env.reset(jax.random.PRNGKey(2)), jax.jit(env.step), [], []
+        for _ in range(24):
+            state = step(state, jnp.zeros(12))
+            ages.append(int(state.info["shove_age"]))
+            terms.append({k: float(v) for k, v in state.metrics.items()
+                          if k.startswith("reward/")})
+        return np.array(ages), {k: np.array([t[k] for t in terms]) for k in terms[0]}
+
+    (ages, held), (_, freed) = run(False), run(True)
+    free = ages < 5
+    assert free.sum() == 10
+    roll = "reward/deck_roll"
+    # the commanded turn's lean, ~5°, charged on a level deck; the board's own turn: none
+    assert np.all(held[roll][free] < -100 * np.radians(3) ** 2 * 0.02)
+    assert np.all(freed[roll][free] > 0.2 * held[roll][free])
+    np.testing.assert_array_equal(freed[roll][~free], held[roll][~free])
+    for k in set(held) - {roll}:
+        np.testing.assert_array_equal(freed[k], held[k])
+
+
 def test_shoves_change_the_base_velocity_when_switched_on():
     config = _quiet("walk")
     config.shoves.enabled = True
@@ -529,6 +588,8 @@ def test_shoves_change_the_base_velocity_when_switched_on():
     ({"shoves.free_foot_indicator": 0.5}, r"shoves.free_foot_indicator = 0.5: must be in "
                                            r"\[−1, 0\]"),
     ({"shoves.free_yaw_s": -1.0}, r"shoves.free_yaw_s = -1.0: must be ≥ 0 s"),
+    ({"shoves.free_roll": True}, r"shoves.free_roll = True: lets the roll be within "
+                                 r"shoves.free_yaw_s of a shove: set free_yaw_s > 0 s"),
 ])
 def test_bad_config_values_are_refused_by_name(change, message):
     config = tasks.default_config("skate")

@@ -183,6 +183,12 @@ def _eval(args) -> int:
                                _conditions(args), args.backend, args.seed, out)
     task = tasks.task_class(result["task"])
     print(metrics.format_table(task.table_columns, result["rows"]))
+    rows = list(result["rows"].values())
+    if all("shoves_per_episode" in row for row in rows):
+        count = " / ".join(f"{row['shoves_per_episode']:.1f}" for row in rows)
+        ridden = " / ".join(f"{row['shoves_ridden_share']:.2f}" for row in rows)
+        print(f"shoves: {count} a ride, {ridden} of them ridden out (still up "
+              f"{metrics.SHOVE_WINDOW_S:g} s later)")
     if args.policy and Path(args.policy, "metrics.jsonl").is_file():
         plots.training_curves(Path(args.policy, "metrics.jsonl"), out / "training_curves.png",
                               task.key_metrics)

@@ -349,6 +349,7 @@ class LeggedTask(Env):
                 + (("assist_force", "assist_share") if self._assist else ())
                 + (("unaided", "unaided_end") if self._assist_unaided else ())
                 + (("command_max",) if self._command_adapts else ())
+                + (("shoved",) if self.config.shoves.enabled else ())
                 + (self.task.training_metric_names() if self._training else ())
                 + tuple(self._step_metric_names()))
 
@@ -449,6 +450,8 @@ class LeggedTask(Env):
             info["command_score"] = jnp.where(resample, 0.0, info["command_score"])
         info["command"] = jnp.where(resample, self.task.sample_command(k_cmd, top),
                                     info["command"])
+        redrawn = self.task.redraw_with_command(jax.random.fold_in(k_cmd, 1), info)
+        info.update({k: jnp.where(resample, v, info[k]) for k, v in redrawn.items()})
         info["command_steps"] = jnp.where(resample, 0, info["command_steps"])
         info.update(rng=rng, truncation=truncated.astype(jnp.float32))
         obs = self._observe(readings, info, k_obs)
@@ -468,6 +471,8 @@ class LeggedTask(Env):
                        **({"assist_force": assist_force, "assist_share": assist_share}
                           if self._assist else {}),
                        **({"command_max": top} if self._command_adapts else {}),
+                       **({"shoved": fired.astype(jnp.float32)}
+                          if self.config.shoves.enabled else {}),
                        **({"unaided": info["unaided"], "unaided_end": info["unaided"] & done}
                           if self._assist_unaided else {}),
                        **rule_metrics,

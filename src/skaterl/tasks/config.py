@@ -147,7 +147,10 @@ def base_config() -> ml_collections.ConfigDict:
                    "free_foot_indicator": 0.0,
                    # s after a shove in which the yaw-rate terms pay in full whatever the turn,
                    # so the rider may steer under its CoM, as a skater does (0: they hold)
-                   "free_yaw_s": 0.0},
+                   "free_yaw_s": 0.0,
+                   # (skate) and, in that window, the deck-roll term charges the roll from the
+                   # lean of the board's own turn, not the commanded one's (`roll_reference`)
+                   "free_roll": False},
         "domain_randomization": {
             "friction": {"enabled": True,
                          "ground": (0.5, 1.2),             # μ floor and soles (Playground 0.4–1.0)
@@ -314,6 +317,12 @@ def validate(config, reward_terms: tuple[str, ...]) -> None:
         fail("shoves.free_foot_s", config.shoves.free_foot_s, "must be ≥ 0 s")
     if not config.shoves.get("free_yaw_s", 0.0) >= 0:
         fail("shoves.free_yaw_s", config.shoves.free_yaw_s, "must be ≥ 0 s")
+    free_roll = config.shoves.get("free_roll", False)
+    if not isinstance(free_roll, bool):
+        fail("shoves.free_roll", free_roll, "must be true or false")
+    if free_roll and not config.shoves.get("free_yaw_s", 0.0) > 0:
+        fail("shoves.free_roll", free_roll,
+             "lets the roll be within shoves.free_yaw_s of a shove: set free_yaw_s > 0 s")
     if not -1.0 <= config.shoves.get("free_foot_indicator", 0.0) <= 0.0:
         fail("shoves.free_foot_indicator", config.shoves.free_foot_indicator,
              "must be in [−1, 0] (0: the foot let be, −1: scored as in stance)")

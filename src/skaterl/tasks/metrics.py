@@ -105,9 +105,35 @@ def path_length(x: np.ndarray, y: np.ndarray, alive: np.ndarray) -> np.ndarray:
     return np.sum(step, axis=1)
 
 
+# A shove is ridden out when the ride has not ended this long after it (`shoves_ridden`).
+SHOVE_WINDOW_S = 3.0
+
+
+def shoves_ridden(shoved: np.ndarray, alive: np.ndarray, terminated: np.ndarray,
+                  steps: int) -> tuple[float, float]:
+    """(shoves a ride, the share of them ridden out) from per-step `shoved` flags (worlds,
+    steps): ridden out when the ride does not end within `steps` after it. A shove so near the
+    end of a ride that lasted that the window runs past it is left out of the share (how it
+    would have gone is not known); a ride that ends counts every shove of its last `steps`."""
+    length = shoved.shape[1]
+    last = alive.sum(axis=1).astype(int) - 1            # each ride's last live step
+    w, t = np.nonzero((shoved > 0.5) & (alive > 0))
+    felled = terminated[w] & (last[w] - t <= steps)
+    known = terminated[w] | (t + steps <= length - 1)
+    share = float(np.mean(~felled[known])) if known.any() else float("nan")
+    return float(len(t) / shoved.shape[0]), share
+
+
 def common(records: dict, alive: np.ndarray, terminated: np.ndarray, dt: float) -> dict:
     """What every task's eval row starts with: episodes, survival, length, torque, power, and
-    the servos' share of time at their limits and the action's step-to-step change."""
+    the servos' share of time at their limits and the action's step-to-step change; under
+    shoves, how many a ride met and the share ridden out (`shoves_ridden`), a figure that does
+    not depend on how often they come."""
+    shoves = {}
+    if "shoved" in records:
+        count, share = shoves_ridden(records["shoved"], alive, terminated,
+                                     int(round(SHOVE_WINDOW_S / dt)))
+        shoves = {"shoves_per_episode": count, "shoves_ridden_share": share}
     return {
         "episodes": int(alive.shape[0]),
         "survival_rate": float(np.mean(~terminated)),
@@ -117,6 +143,7 @@ def common(records: dict, alive: np.ndarray, terminated: np.ndarray, dt: float) 
         # how smooth the servos' commands are: a bang-bang policy shows both high
         "torque_at_limit_share": masked_mean(records["torque_at_limit"], alive),
         "action_change": masked_mean(records["action_change"], alive),
+        **shoves,
     }
 
 

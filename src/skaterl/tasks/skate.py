@@ -88,10 +88,12 @@ def _skate_terms() -> dict[str, RewardTerm]:
         # of 20 s episodes at 0.2–1.0 m/s; the shipped r10 descends from it); r6, r5 trained as
         # long without it, held 0.19–0.82 and 4–40°/10 m (docs/reward_audit.md, "r6 and r7").
         # For a turn (`reward.deck_roll_reference` "turn") it charges the roll away from the
-        # lean the trucks steer the commanded yaw rate with (`Skate.turn_lean`), not from level.
+        # lean the trucks steer the commanded yaw rate with (`Skate.turn_lean`), not from level;
+        # just after a shove, with `shoves.free_roll`, from the lean of the board's own turn
+        # (`Skate.roll_reference`).
         "deck_roll": RewardTerm(R.deck_roll, -100.0, lambda s: (
             roll_pitch_yaw(s.readings.task["deck_quat"], frames._jnp())[0]
-            - s.task.turn_lean(s.info["command"], frames._jnp()),)),
+            - s.task.roll_reference(s.readings, s.info, frames._jnp()),)),
         # (choice) Off by default. The shipped r10 stands 58–61 % of its weight on the left foot
         # while it pushes, and its swing touchdowns carry 51–58 %: there the deck slows at
         # 1.3–1.6 m/s², against 0.07–0.17 m/s² with the foot up (0.4 and 0.8 m/s; the force
@@ -352,6 +354,10 @@ class Skate(Task):
             # feeds that rate forward. (0, 0): every episode holds its heading.
             "turn_rate": (0.0, 0.0),
             "hold_share": 0.0,
+            # (choice) Draw the turn again with each new speed command (every
+            # `command.resample_every` steps) rather than once an episode, so that one ride
+            # turns one way, then the other or straight on, as a figure-of-eight does.
+            "turn_with_command": False,
             # m (choice): the yaw-rate command is held within the commanded speed over this
             # radius, the tightest turn a rider is asked for (0: no bound but `max_yaw_rate`).
             # A board at 0.2 m/s cannot turn at 0.5 rad/s (0.4 m).
@@ -575,12 +581,28 @@ class Skate(Task):
         import jax.numpy as jnp
         h = self.config.heading
         k_target, k_turn, k_hold = jax.random.split(rng, 3)
-        turn = jax.random.uniform(k_turn, minval=h.turn_rate[0], maxval=h.turn_rate[1])
         return {"off_deck_steps": jnp.zeros((), jnp.int32), "on_deck": jnp.ones((), bool),
                 "heading_target": jax.random.uniform(k_target, minval=h.target_offset[0],
                                                      maxval=h.target_offset[1]),
-                "turn_rate": jnp.where(jax.random.uniform(k_hold) < h.hold_share, 0.0, turn),
+                "turn_rate": self._draw_turn(k_turn, k_hold),
                 **self.deck_history_start(jnp), **self.glide_start(jnp, rng)}
+
+    def _draw_turn(self, k_turn, k_hold):
+        """The joystick's turn rate (rad/s): uniform in `heading.turn_rate`, 0 (a heading
+        hold) in a `heading.hold_share` of the draws."""
+        import jax
+        import jax.numpy as jnp
+        h = self.config.heading
+        turn = jax.random.uniform(k_turn, minval=h.turn_rate[0], maxval=h.turn_rate[1])
+        return jnp.where(jax.random.uniform(k_hold) < h.hold_share, 0.0, turn)
+
+    def redraw_with_command(self, rng, info) -> dict:
+        """With `heading.turn_with_command`, a new joystick turn with each new command; the
+        heading target turns on from where it is."""
+        if not self.config.heading.turn_with_command:
+            return {}
+        import jax
+        return {"turn_rate": self._draw_turn(*jax.random.split(rng))}
 
     def episode_state(self, xp=np):
         return {"off_deck_steps": xp.zeros((), xp.int32), "on_deck": xp.ones((), bool),
@@ -747,6 +769,23 @@ class Skate(Task):
                                             self.heading_gain(info["command"][0], xp), top, xp,
                                             self.joystick_turn(info, xp, top))
         return xp.concatenate([info["command"][:2], xp.asarray(yaw_rate)[None]])
+
+    def roll_reference(self, r, info, xp):
+        """The deck roll (rad) the deck-roll term charges from: `turn_lean` of the command; with
+        `shoves.free_roll`, within `shoves.free_yaw_s` of the last shove, the lean of the
+        board's own turn (its yaw rate at its speed), so that the lean that steers the board
+        under the CoM costs nothing there, as the yaw-rate terms let its turn be. Without it a
+        shoved rider is charged for the lean that would catch it: 12° of roll, a 0.46 rad/s
+        turn at 0.4 m/s, costs 0.09 a step, half of one (docs/reward_audit.md, "A lean let
+        be after a shove")."""
+        lean = self.turn_lean(info["command"], xp)
+        steps = task_config.shove_window_steps(self.config, "free_yaw_s")
+        if not (steps and self.config.shoves.get("free_roll", False)):
+            return lean
+        deck = r.task
+        own = -board.DEFAULT.lean_for_turn(deck["deck_angvel"][2],
+                                           xp.linalg.norm(deck["deck_linvel"][:2]), xp)
+        return xp.where(info["shove_age"] < steps, own, lean)
 
     def turn_lean(self, command, xp):
         """The deck roll (rad, > 0 right edge down, as `roll_pitch_yaw`'s) whose steer turns

@@ -313,6 +313,11 @@ class Task:
         """The task's own episode state at its nominal start (the deploy runner's)."""
         return {}
 
+    def redraw_with_command(self, rng, info) -> dict:
+        """The entries of the task's episode state drawn again whenever training resamples the
+        command (`command.resample_every`; JAX): none."""
+        return {}
+
     # -- shared by the JAX task and the deploy runner (xp) ---------------------------------
     def read(self, index: SensorIndex, qpos, qvel, sensordata, xp=None) -> Readings:
         xp = xp or frames._jnp()
