@@ -8,9 +8,10 @@ against their limits.
 
 Columns: t (s), swing (1: the clock's swing), left (1: the left foot on the ground), lat (m of
 the pelvis left of the deck's centre line), com (m of the CoM left of it, across the deck's
-heading: `com_beside_deck`), roll (° of the deck, + its right edge down), knee and
-hip roll (the right leg's torque, N·m, and its limit); under shoves, "shoved" at the sample
-where one came within the 0.1 s before it.
+heading: `com_beside_deck`), roll (° of the deck, + its right edge down), yaw (rad/s of the
+deck's turn, + to the left), deck (m/s of the deck's speed), knee and hip roll (the right leg's
+torque, N·m, and its limit); under shoves, "shoved" at the sample where one came within the
+0.1 s before it.
 """
 
 from __future__ import annotations
@@ -56,13 +57,16 @@ def main() -> None:
             continue
         print(f"\nepisode {w}: fell at {up * dt:.2f} s")
         print(f"{'t':>7} {'swing':>5} {'left':>4} {'lat m':>6} {'com m':>6} {'roll °':>7} "
-              f"{'knee':>6} {'hip roll':>8}" + ("  shove" if "shoved" in rec else ""))
+              f"{'yaw':>6} {'deck':>5} {'knee':>6} {'hip roll':>8}"
+              + ("  shove" if "shoved" in rec else ""))
         for i in range(max(0, up - int(round(args.before / dt))), up + 1, every):
             lat = rec["base_y"][w, i] - rec["deck_y"][w, i]
             print(f"{i * dt:7.2f} {int(rec['left_swing'][w, i] > 0):5d} "
                   f"{int(rec['left_foot_contact'][w, i] > 0.5):4d} {lat:+6.2f} "
                   f"{rec['com_beside_deck'][w, i]:+6.2f} "
-                  f"{np.degrees(rec['deck_roll'][w, i]):+7.1f} {torque[w, i, 0]:+6.0f} "
+                  f"{np.degrees(rec['deck_roll'][w, i]):+7.1f} "
+                  f"{rec['deck_yaw_rate'][w, i]:+6.2f} {rec['deck_speed'][w, i]:5.2f} "
+                  f"{torque[w, i, 0]:+6.0f} "
                   f"{torque[w, i, 1]:+8.0f}" + shove(rec, w, i, every))
 
 
