@@ -349,8 +349,9 @@ class Skate(Task):
             "gain_at_rest": 1.0,
             "gain_speed": 0.4,
             "max_yaw_rate": 0.3,            # rad/s
-            # A joystick's turn: the target turns at a rate drawn per episode from `turn_rate`
-            # (rad/s), 0 in a `hold_share` of the episodes (heading hold), and the command
+            # A joystick's turn: the target turns at a rate drawn per episode (or command,
+            # `turn_with_command`) from `turn_rate`
+            # (rad/s), 0 in a `hold_share` of the draws (heading hold), and the command
             # feeds that rate forward. (0, 0): every episode holds its heading.
             "turn_rate": (0.0, 0.0),
             "hold_share": 0.0,
@@ -776,8 +777,8 @@ class Skate(Task):
         board's own turn (its yaw rate at its speed), so that the lean that steers the board
         under the CoM costs nothing there, as the yaw-rate terms let its turn be. Without it a
         shoved rider is charged for the lean that would catch it: 12° of roll, a 0.46 rad/s
-        turn at 0.4 m/s, costs 0.09 a step, half of one (docs/reward_audit.md, "A lean let
-        be after a shove")."""
+        turn at 0.4 m/s, costs 0.09 a step, half of one (docs/reward_audit.md, "Shoves one
+        at a time")."""
         lean = self.turn_lean(info["command"], xp)
         steps = task_config.shove_window_steps(self.config, "free_yaw_s")
         if not (steps and self.config.shoves.get("free_roll", False)):
