@@ -1,6 +1,7 @@
 """How a skate policy follows a joystick's turn: `skaterl eval --turn RATE` over a grid of turn
-rates and speeds, one table: survival, the deck's yaw rate against the joystick's, the turn's
-radius (deck speed over yaw rate), the deck's lean and speed.
+rates and speeds, one table: survival, the deck's yaw rate against the joystick's (at each step
+and over the last gait cycle, as the speed's cycle error), the turn's radius (deck speed over
+yaw rate), the deck's lean and speed.
 
     python bench/turn_grid.py POLICY [--speeds 0.6 0.8 1.0] [--turns -0.5 -0.25 0.25 0.5]
         [--episodes 16] [--seconds 20] [--seed 0]
@@ -41,8 +42,8 @@ def main() -> None:
     print(f"{policy.meta.get('source', args.policy)}: max_yaw_rate {heading['max_yaw_rate']} "
           f"rad/s, min_turn_radius {radius} m; {args.episodes} rides of {args.seconds:g} s")
     print("| turn rad/s | speed m/s | commanded rad/s | survival | deck yaw rate rad/s "
-          "| yaw-rate error rad/s | radius m | deck roll ° | deck m/s |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "| yaw-rate error rad/s | over a cycle rad/s | radius m | deck roll ° | deck m/s |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for turn in args.turns:
         try:
             result = evaluate.evaluate(policy, speeds=args.speeds, episodes=args.episodes,
@@ -56,6 +57,7 @@ def main() -> None:
             print(f"| {turn:+.2f} | {speed} | {np.sign(turn) * bound:+.2f} "
                   f"| {row['survival_rate']:.2f} | {rate:+.3f} "
                   f"| {row['yaw_rate_error_radps']:.3f} "
+                  f"| {row['cycle_yaw_rate_error_radps']:.3f} "
                   f"| {row['mean_deck_speed_mps'] / max(abs(rate), 1e-6):.2f} "
                   f"| {row['deck_roll_deg']:.1f} | {row['mean_deck_speed_mps']:.2f} |")
 

@@ -3,6 +3,8 @@
 import numpy as np
 import pytest
 
+from skaterl import tasks
+from skaterl.tasks import config as task_config
 from skaterl.tasks import metrics
 
 DT = 0.02
@@ -91,3 +93,24 @@ def test_a_speed_that_swings_within_each_cycle_misses_at_each_step_but_not_over_
     # the start: the mean of the steps there are
     assert metrics.trailing_mean(np.array([[1.0, 3.0, 5.0, 7.0]]), 2).tolist() == [
         [1.0, 2.0, 4.0, 6.0]]
+
+
+def test_a_turn_that_wobbles_with_the_push_misses_at_each_step_but_not_over_a_cycle():
+    """The skate row's yaw-rate error, at each step and over the last cycle: a deck turning
+    at the joystick's 0.3 rad/s on the cycle's mean, 0.15 faster in each push and slower in
+    each swing, misses by ~0.15 at each step and by ~0 over a cycle; one 0.1 rad/s short
+    misses by 0.1 over a cycle."""
+    from collections import defaultdict
+    task = tasks.make("skate", task_config.disable_randomness(tasks.default_config("skate"))).task
+    period = int(round(task.schedule.period / DT))
+    steps = period * 6
+    push = np.arange(steps) % period < period * 0.75 / 1.75
+    wobble = np.where(push, 0.15 * 1.0 / 0.75, -0.15)   # a zero mean over each cycle
+    yaw = np.stack([0.3 + wobble, 0.2 + 0.0 * wobble])
+    records = defaultdict(lambda: np.zeros((2, steps)))
+    records.update(deck_yaw_rate=yaw, turn_rate=np.full((2, steps), 0.3))
+    row = task.episode_metrics(records, np.ones((2, steps)), np.zeros(2, bool), DT)
+    per_step, cycle = (row["per_episode"][k] for k in
+                       ("yaw_rate_error_radps", "cycle_yaw_rate_error_radps"))
+    assert per_step == pytest.approx([0.171, 0.1], abs=0.01)
+    assert cycle == pytest.approx([0.0, 0.1], abs=0.005)

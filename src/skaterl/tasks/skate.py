@@ -925,6 +925,10 @@ class Skate(Task):
         # the deck's speed over the last cycle: a push swings it within each cycle (faster in
         # the push, slower in the swing), which the speed at each step counts as error
         cycle_speed = M.trailing_mean(speed, int(round(period / dt)))
+        # and its turn over the last cycle: each push and swing yaws the board back and forth
+        # (±0.1–0.2 rad/s), which the yaw rate at each step counts as error; a turn's radius is
+        # the cycle's
+        cycle_yaw = M.trailing_mean(records["deck_yaw_rate"], int(round(period / dt)))
         on_deck = records["right_foot_on_deck"]
         left, swing = records["left_foot_contact"], records["left_swing"]
         touchdowns = M.touchdowns(left > 0.5, int(round(M.TOUCHDOWN_AIR_TIME / dt))) * alive
@@ -960,6 +964,8 @@ class Skate(Task):
             # the board's turn against the joystick's (0: heading hold), and its lean
             "yaw_rate_error_radps": M.per_world_mean(
                 np.abs(records["deck_yaw_rate"] - records["turn_rate"]), after_push),
+            "cycle_yaw_rate_error_radps": M.per_world_mean(
+                np.abs(cycle_yaw - records["turn_rate"]), after_push),
             "deck_yaw_rate_radps": M.per_world_mean(records["deck_yaw_rate"], after_push),
             "deck_roll_deg": M.per_world_mean(np.degrees(np.abs(records["deck_roll"])),
                                               after_push),
@@ -978,6 +984,8 @@ class Skate(Task):
             "pelvis_beside_deck_in_swing_m": float(np.mean(beside)),
             "com_beside_deck_in_swing_m": float(np.mean(com)),
             "yaw_rate_error_radps": float(np.mean(per_episode["yaw_rate_error_radps"])),
+            "cycle_yaw_rate_error_radps": float(np.mean(
+                per_episode["cycle_yaw_rate_error_radps"])),
             "deck_yaw_rate_radps": float(np.mean(per_episode["deck_yaw_rate_radps"])),
             "deck_roll_deg": float(np.mean(per_episode["deck_roll_deg"])),
             "energy_per_metre_J": float(np.mean(per_episode["energy_per_metre_J"])),
