@@ -320,7 +320,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--stiff-trucks", type=FACTOR, default=None,
                    help="× truck stiffness and damping (the training curriculum's stiff start)")
     p.add_argument("--shove", type=_number(float, 0, unit=" m/s"), default=None,
-                   help="m/s shoves every 5–10 s")
+                   help="m/s shoves, as often as the policy trained with (shoves.interval)")
     p.add_argument("--assist", type=_number(float, 0), default=None, metavar="SHARE",
                    help="the policy's training assist (env.assist) held at SHARE of its whole")
     p.add_argument("--turn", type=_number(float, -math.inf, unit=" rad/s"), default=None,

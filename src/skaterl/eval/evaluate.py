@@ -10,8 +10,9 @@ larger of a contact's two, so a grip below the soles' does nothing), `rolling`, 
 and `truck_stiffness` (scales of the wheels' rolling resistance, the board's mass and the
 trucks' stiffness, as training's domain randomisation draws them), `stiff_trucks` (a factor on
 the trucks' stiffness and damping, as the training curriculum's stiff start), `shove` (m/s,
-every 5–10 s) and `assist` (a share of the policy's own training assist, `env.assist`, held: how
-much of training's hand a policy still leans on) and `turn` (rad/s, a joystick's turn held for
+at the policy's own training interval, `shoves.interval`) and `assist` (a share of the
+policy's own training assist, `env.assist`, held: how much of training's hand a policy still
+leans on) and `turn` (rad/s, a joystick's turn held for
 the whole ride, the heading target turning with it; + left). Writes eval/metrics.json and the
 plots.
 """
