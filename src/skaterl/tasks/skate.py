@@ -926,8 +926,8 @@ class Skate(Task):
         # the push, slower in the swing), which the speed at each step counts as error
         cycle_speed = M.trailing_mean(speed, int(round(period / dt)))
         # and its turn over the last cycle: each push and swing yaws the board back and forth
-        # (±0.1–0.2 rad/s), which the yaw rate at each step counts as error; a turn's radius is
-        # the cycle's
+        # (t3 turning at 0.25 rad/s: 0.08 rad/s off a step, 0.01 over a cycle), which the yaw
+        # rate at each step counts as error; a turn's radius is the cycle's
         cycle_yaw = M.trailing_mean(records["deck_yaw_rate"], int(round(period / dt)))
         on_deck = records["right_foot_on_deck"]
         left, swing = records["left_foot_contact"], records["left_swing"]
