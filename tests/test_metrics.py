@@ -1,5 +1,7 @@
 """Gait metrics of `skaterl eval` / `deploy-sim` on hand-built contact sequences."""
 
+from collections import defaultdict
+
 import numpy as np
 import pytest
 
@@ -97,10 +99,9 @@ def test_a_speed_that_swings_within_each_cycle_misses_at_each_step_but_not_over_
 
 def test_a_turn_that_wobbles_with_the_push_misses_at_each_step_but_not_over_a_cycle():
     """The skate row's yaw-rate error, at each step and over the last cycle: a deck turning
-    at the joystick's 0.3 rad/s on the cycle's mean, 0.15 faster in each push and slower in
-    each swing, misses by ~0.15 at each step and by ~0 over a cycle; one 0.1 rad/s short
-    misses by 0.1 over a cycle."""
-    from collections import defaultdict
+    at the joystick's 0.3 rad/s on the cycle's mean, 0.2 faster through each push and 0.15
+    slower through each swing, misses by ~0.17 at each step and by ~0 over a cycle; one 0.1
+    rad/s short misses by 0.1 over a cycle."""
     task = tasks.make("skate", task_config.disable_randomness(tasks.default_config("skate"))).task
     period = int(round(task.schedule.period / DT))
     steps = period * 6

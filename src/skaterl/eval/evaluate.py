@@ -12,9 +12,8 @@ trucks' stiffness, as training's domain randomisation draws them), `stiff_trucks
 the trucks' stiffness and damping, as the training curriculum's stiff start), `shove` (m/s,
 at the policy's own training interval, `shoves.interval`) and `assist` (a share of the
 policy's own training assist, `env.assist`, held: how much of training's hand a policy still
-leans on) and `turn` (rad/s, a joystick's turn held for
-the whole ride, the heading target turning with it; + left). Writes eval/metrics.json and the
-plots.
+leans on) and `turn` (rad/s, a joystick's turn held for the whole ride, the heading target
+turning with it; + left). Writes eval/metrics.json and the plots.
 """
 
 from __future__ import annotations
