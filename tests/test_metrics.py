@@ -107,7 +107,7 @@ def test_a_turn_that_wobbles_with_the_push_misses_at_each_step_but_not_over_a_cy
     steps = period * 6
     push = np.arange(steps) % period < period * 0.75 / 1.75
     wobble = np.where(push, 0.15 * 1.0 / 0.75, -0.15)   # a zero mean over each cycle
-    yaw = np.stack([0.3 + wobble, 0.2 + 0.0 * wobble])
+    yaw = np.stack([0.3 + wobble, np.full(steps, 0.2)])
     records = defaultdict(lambda: np.zeros((2, steps)))
     records.update(deck_yaw_rate=yaw, turn_rate=np.full((2, steps), 0.3))
     row = task.episode_metrics(records, np.ones((2, steps)), np.zeros(2, bool), DT)

@@ -349,10 +349,10 @@ class Skate(Task):
             "gain_at_rest": 1.0,
             "gain_speed": 0.4,
             "max_yaw_rate": 0.3,            # rad/s
-            # A joystick's turn: the target turns at a rate drawn per episode (or command,
-            # `turn_with_command`) from `turn_rate`
-            # (rad/s), 0 in a `hold_share` of the draws (heading hold), and the command
-            # feeds that rate forward. (0, 0): every episode holds its heading.
+            # A joystick's turn: the target turns at a rate drawn per episode (or per command,
+            # `turn_with_command`) from `turn_rate` (rad/s), 0 in a `hold_share` of the draws
+            # (heading hold), and the command feeds that rate forward. (0, 0): every episode
+            # holds its heading.
             "turn_rate": (0.0, 0.0),
             "hold_share": 0.0,
             # (choice) Draw the turn again with each new speed command (every
@@ -924,11 +924,12 @@ class Skate(Task):
         speed, command = records["deck_speed"], records["command_speed"]
         # the deck's speed over the last cycle: a push swings it within each cycle (faster in
         # the push, slower in the swing), which the speed at each step counts as error
-        cycle_speed = M.trailing_mean(speed, int(round(period / dt)))
+        cycle_steps = int(round(period / dt))
+        cycle_speed = M.trailing_mean(speed, cycle_steps)
         # and its turn over the last cycle: each push and swing yaws the board back and forth
         # (t3 turning at 0.25 rad/s: 0.08 rad/s off a step, 0.01 over a cycle), which the yaw
         # rate at each step counts as error; a turn's radius is the cycle's
-        cycle_yaw = M.trailing_mean(records["deck_yaw_rate"], int(round(period / dt)))
+        cycle_yaw = M.trailing_mean(records["deck_yaw_rate"], cycle_steps)
         on_deck = records["right_foot_on_deck"]
         left, swing = records["left_foot_contact"], records["left_swing"]
         touchdowns = M.touchdowns(left > 0.5, int(round(M.TOUCHDOWN_AIR_TIME / dt))) * alive
