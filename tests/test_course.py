@@ -58,24 +58,77 @@ def test_cross_track_error_is_the_distance_to_the_nearest_point_near_the_rides_p
     assert went[-1] > 11.0
 
 
-def _records(xy, heading=0.0, yaw_rate=0.0):
+def _records(xy, heading=0.0, yaw_rate=0.0, course_step=None, terminated=None):
     n = len(xy)
     return {"deck_x": xy[None, :, 0], "deck_y": xy[None, :, 1],
             "heading": np.full((1, n), heading), "deck_yaw_rate": np.full((1, n), yaw_rate),
-            "deck_roll": np.full((1, n), np.radians(4.0))}
+            "deck_roll": np.full((1, n), np.radians(4.0)),
+            "course_step": (np.arange(n) if course_step is None else course_step)[None],
+            "terminated": (np.zeros(n) if terminated is None else terminated)[None]}
 
 
 def test_a_ride_on_the_path_scores_zero_error_and_the_whole_course_one_that_stands_none():
     c = courses.make("figure8", speed=0.8, radius=2.0)
     n = len(c.speed)
-    alive, ended = np.ones((1, n)), np.array([False])
+    alive = np.ones((1, n))
     on = c.path()[1:]
-    row, _ = courses.ride_metrics(c, _records(on), alive, ended)
+    row, _ = courses.ride_metrics(c, _records(on), alive)
     assert row["cross_track_error_m"] < 0.02 and row["completed"] > 0.99
     assert row["survival_rate"] == 1.0 and row["deck_roll_deg"] == pytest.approx(4.0)
     assert row["yaw_rate_error_radps"] == pytest.approx(0.4, rel=1e-3)   # a deck that never turns
-    still, _ = courses.ride_metrics(c, _records(np.zeros((n, 2))), alive, ended)
+    assert row["lead_in_s"] == pytest.approx(courses.LEAD_IN_S)
+    still, _ = courses.ride_metrics(c, _records(np.zeros((n, 2))), alive)
     assert still["cross_track_error_m"] == 0.0 and still["completed"] < 0.01
+
+
+def test_the_joystick_waits_at_the_lead_ins_end_until_the_deck_gets_there():
+    c = courses.make("figure8", speed=0.8, radius=2.0, dt=0.02)
+    lead, n = c.lead_steps, len(c.speed)
+    assert lead == int(round(courses.LEAD_IN_S / 0.02))
+    assert c.lead_in_m == pytest.approx(0.8 * courses.LEAD_IN_S)
+    assert c.longest_steps == n + int(round(courses.WAIT_S / 0.02))
+    at = np.array([0, lead - 1, lead - 1, lead, n - 1, n])
+    along = np.array([0.0, 3.9, c.lead_in_m, 0.0, 0.0, 0.0])   # m ahead of the start
+    np.testing.assert_array_equal(c.next_step(at, along), [1, lead - 1, lead, lead + 1, n, n])
+    speed, turn = c.command(np.array([lead - 1, lead, n]))
+    np.testing.assert_allclose(speed, 0.8)
+    np.testing.assert_allclose(turn, [0.0, 0.4, 0.0])      # straight on once it is done
+    # a course without a lead-in never waits
+    short = courses.make("slalom", speed=0.6, radius=3.0, lead_in=0.0)
+    assert short.lead_steps == 0 and short.longest_steps == len(short.speed)
+    np.testing.assert_array_equal(short.next_step(np.array([0]), np.array([0.0])), [1])
+
+
+def test_a_ride_that_reaches_the_lead_ins_end_late_and_then_follows_the_course_scores_none():
+    """A rider slow off the line (2 s more to the lead-in's end, the joystick waiting there)
+    that then rides the loops exactly, and falls only after the course: no error, the whole
+    path, survived; the time it took to the lead-in's end is its own figure."""
+    c = courses.make("figure8", speed=0.8, radius=2.0)
+    lead, n = c.lead_steps, len(c.speed)
+    late = int(round(2.0 / c.dt))
+    step = np.concatenate([np.arange(lead), np.full(late, lead - 1), np.arange(lead, n),
+                           np.full(20, n)])
+    path = c.path()
+    xy = path[np.minimum(step + 1, n)]
+    commanded = np.append(c.turn_rate, 0.0)[step]
+    ended = np.zeros(len(step))
+    ended[-1] = 1.0                                         # down after the course
+    records = _records(xy, course_step=step, terminated=ended)
+    records["deck_yaw_rate"] = commanded[None]
+    row, _ = courses.ride_metrics(c, records, np.ones((1, len(step))))
+    assert row["cross_track_error_m"] < 0.02 and row["completed"] > 0.99
+    assert row["yaw_rate_error_radps"] < 1e-6 and row["survival_rate"] == 1.0
+    assert row["lead_in_s"] == pytest.approx(courses.LEAD_IN_S + 2.0)
+    # down at the course's last step, it did not get through
+    fell = np.zeros(len(step))
+    fell[np.flatnonzero(step == n - 1)[0]] = 1.0
+    short, _ = courses.ride_metrics(c, {**records, "terminated": fell[None]},
+                                    np.ones((1, len(step))))
+    assert short["survival_rate"] == 0.0
+    # read against the schedule on time, its turns would come 2 s late
+    on_time, _ = courses.ride_metrics(c, {**records, "course_step": np.arange(len(step))[None]},
+                                      np.ones((1, len(step))))
+    assert on_time["yaw_rate_error_radps"] > 0.05
 
 
 def test_unknown_courses_and_turns_beyond_the_policy_are_refused_by_name():
@@ -111,7 +164,8 @@ def test_eval_course_rides_the_shipped_skater_and_writes_the_row_and_the_path(tm
     assert row["provenance"]["run"] == policy.load(None).meta["provenance"]["run"]
     assert 0.0 < row["completed"] <= 1.0 and row["cross_track_error_m"] >= 0.0
     assert set(row["per_episode"]) == {"cross_track_error_m", "cross_track_max_m", "completed",
-                                       "yaw_rate_error_radps", "deck_roll_deg"}
+                                       "yaw_rate_error_radps", "deck_roll_deg", "lead_in_s"}
+    assert row["lead_in_s"] > courses.LEAD_IN_S    # from rest, it gets there after the schedule
     assert "slalom at 1 m/s, radius 4.00 m" in capsys.readouterr().out
 
 

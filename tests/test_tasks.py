@@ -563,6 +563,8 @@ def test_shoves_change_the_base_velocity_when_switched_on():
     ({"episode_length": 0}, "episode_length"),
     ({"reward.pelvis_beside_sigma": 0.0}, r"reward.pelvis_beside_sigma = 0.0: must be > 0 m²"),
     ({"reward.com_over_deck_sigma": -1.0}, r"reward.com_over_deck_sigma = -1.0: must be > 0 m²"),
+    ({"reward.deck_yaw_sigma_factor": 0.0}, r"reward.deck_yaw_sigma_factor = 0.0: must be > 0 "
+                                             r"\(× reward.deck_tracking_sigma\)"),
     ({"reward.com_over_deck_lead": 0.5},
      r"reward.com_over_deck_lead = 0.5: must be in \[0, 0.375\] s"),
     ({"reset.phase_range": (0.5, 1.5)}, r"reset.phase_range = \(0.5, 1.5\): must be \(low, "
@@ -1323,6 +1325,33 @@ def test_the_deck_term_pays_a_steady_ride_not_a_speed_that_swings_about_the_same
     with pytest.raises(ValueError, match="deck_tracking_average_s"):
         tasks.make("skate", _quiet("skate", reward={**_quiet("skate").reward.to_dict(),
                                                     "deck_tracking_average_s": -1.0}))
+
+
+def test_the_yaw_kernel_widens_by_its_factor_and_the_speed_kernel_stays():
+    """`reward.deck_yaw_sigma_factor` scales the yaw-rate term's σ alone: at s38's σ = 0.02 a
+    0.25 rad/s turn met at 0.05 rad/s pays e^-2 of the term, 4 × wider e^-0.5; the speed term
+    reads the same σ as before."""
+    import types
+
+    from skaterl.tasks.task import Step
+
+    def paid(factor, name, angvel, velocity):
+        config = _quiet("skate", reference="none")
+        config.reward.deck_tracking_sigma = 0.02
+        config.reward.deck_yaw_sigma_factor = factor
+        task = tasks.make("skate", config).task
+        info = {**task.episode_state(np), "command": np.array([0.6, 0.0, 0.25]),
+                "deck_velocity_history": np.tile([velocity, 0.0], (task.deck_tracking_window, 1))}
+        readings = types.SimpleNamespace(task={"deck_angvel": np.array([0.0, 0.0, angvel])})
+        step = Step(task, readings, None, info, None, None, None)
+        term = task.reward_terms()[name]
+        return float(term.func(*term.inputs(step)))
+
+    assert paid(1.0, "deck_yaw_rate_tracking", 0.05, 0.6) == pytest.approx(np.exp(-2.0), rel=1e-4)
+    assert paid(4.0, "deck_yaw_rate_tracking", 0.05, 0.6) == pytest.approx(np.exp(-0.5), rel=1e-4)
+    for factor in (1.0, 4.0):      # 0.1 m/s slow: e^(-0.01 / 0.02)
+        assert paid(factor, "deck_linvel_tracking", 0.25, 0.5) == pytest.approx(np.exp(-0.5),
+                                                                                rel=1e-4)
 
 
 def test_noslip_iterations_reach_the_task_and_deploy_models_and_mjx_refuses_them():

@@ -6,6 +6,11 @@ error to that path, how far along it the rider got, yaw-rate tracking and the de
   radius R at speed v (turn rate ±v/R), meeting where the lead-in ends.
 - `slalom`: a straight lead-in, then turns left and right, the turn rate v/R · sin(2πt/T).
 
+The joystick runs its schedule in time, but waits at the lead-in's last step until the deck has
+got to where the lead-in ends (`Course.next_step`): a rider starts from rest and covers the
+lead-in's 5 s at speed in ~7–9 s, and a schedule that turned on time would put every loop
+metres from the course's (the loops would be drawn from wherever the rider had got to).
+
 Cross-track error is the distance from the deck's centre to the nearest point of the commanded
 path near where the ride has got to along it (`follow_path`), so a rider that lags along the
 path is not charged for it, one that cuts or widens a turn is; `completed` (the share of the
@@ -26,6 +31,7 @@ LEAD_IN_S = 5.0          # s straight at the course's speed before the first tur
 SLALOM_PERIOD_S = 8.0    # s per left-and-right
 FOLLOW_WINDOW_M = 1.5    # m of path either side of the last match a ride's next point is
                          # matched in (`follow_path`; a step covers ≤ 3 cm)
+WAIT_S = 10.0            # s at most the joystick waits at the lead-in's end for the rider
 
 
 @dataclasses.dataclass(frozen=True)
@@ -34,10 +40,37 @@ class Course:
     dt: float                     # s per control step
     speed: np.ndarray             # (steps,) m/s commanded
     turn_rate: np.ndarray         # (steps,) rad/s commanded, + to the left
+    lead_steps: int = 0           # the straight lead-in's steps, at the schedule's start
 
     @property
     def seconds(self) -> float:
         return len(self.speed) * self.dt
+
+    @property
+    def longest_steps(self) -> int:
+        """Control steps a ride of the course may take: the schedule's and the most the
+        joystick waits at the lead-in's end."""
+        return len(self.speed) + (int(round(WAIT_S / self.dt)) if self.lead_steps else 0)
+
+    @property
+    def lead_in_m(self) -> float:
+        """m the lead-in runs straight ahead of the start."""
+        return float(np.sum(self.speed[:self.lead_steps]) * self.dt)
+
+    def next_step(self, at, along, xp=np):
+        """The schedule's step after `at` (one per world; `len(speed)` once the course is
+        done, where the joystick holds the last speed and no turn), the deck `along` m ahead of
+        its start along its start heading: the clock waits at the lead-in's last step until the
+        deck has covered the lead-in's length, so the first turn starts where the course draws
+        it. `xp`: numpy, or jax.numpy inside a jitted rollout."""
+        wait = (at == self.lead_steps - 1) & (along < self.lead_in_m)
+        return xp.minimum(xp.where(wait, at, at + 1), len(self.speed))
+
+    def command(self, at, xp=np):
+        """(speed m/s, turn rate rad/s) the joystick gives at schedule step `at`."""
+        speed = xp.asarray(self.speed)
+        turn = xp.asarray(np.append(self.turn_rate, np.float32(0.0)))
+        return speed[xp.minimum(at, len(self.speed) - 1)], turn[at]
 
     @property
     def max_turn_rate(self) -> float:
@@ -72,7 +105,7 @@ def make(name: str, speed: float = 0.8, radius: float = 2.0, dt: float = 0.02,
         n = int(round(2 * SLALOM_PERIOD_S / dt))             # two left-and-rights
         turns = rate * np.sin(2 * np.pi * np.arange(n) * dt / SLALOM_PERIOD_S)
     turn_rate = np.concatenate([lead, turns]).astype(np.float32)
-    return Course(name, dt, np.full(len(turn_rate), speed, np.float32), turn_rate)
+    return Course(name, dt, np.full(len(turn_rate), speed, np.float32), turn_rate, len(lead))
 
 
 def arc_length(path: np.ndarray) -> np.ndarray:
@@ -102,16 +135,24 @@ def follow_path(path: np.ndarray, points: np.ndarray, window: float = FOLLOW_WIN
     return gaps, arcs
 
 
-def ride_metrics(course: Course, records: dict, alive: np.ndarray, terminated: np.ndarray):
-    """(row, commanded paths) of course rides from eval records (worlds, steps): survival,
-    cross-track error (mean and worst, over each ride's steps up to its end), the share of the
-    path completed, the yaw-rate error against the course's turn rate while it turns and the
-    deck's mean lean, per episode too; each world's path starts where its deck did."""
+def ride_metrics(course: Course, records: dict, alive: np.ndarray):
+    """(row, commanded paths) of course rides from eval records (worlds, steps), each step's
+    `course_step` the schedule step it was driven with (`Course.next_step`) and `terminated`
+    its end: survival to the course's end, cross-track error (mean and worst, over each ride's
+    steps up to its end or the course's), the share of the path completed, the yaw-rate error
+    against the turn rate the joystick gave while it turned, the deck's mean lean and the time
+    it took to reach the lead-in's end, per episode too; each world's path starts where its
+    deck did."""
     worlds, steps = alive.shape
-    errors, completed, worst, yaw_error, roll = [], [], [], [], []
+    on_course = records["course_step"] < len(course.speed)
+    errors, completed, worst, yaw_error, roll, survived = [], [], [], [], [], []
+    # s to the lead-in's end: the steps driven before the schedule's first turn step
+    lead_in = [float(n * course.dt) for n in np.sum(records["course_step"] < course.lead_steps,
+                                                      axis=1)]
     paths = []
     for w in range(worlds):
-        up = alive[w] > 0
+        up = (alive[w] > 0) & on_course[w]
+        survived.append(not np.any(records["terminated"][w, on_course[w]] > 0.5))
         start = (records["deck_x"][w, 0], records["deck_y"][w, 0])
         path = course.path(start, float(records["heading"][w, 0]))
         paths.append(path)
@@ -121,24 +162,27 @@ def ride_metrics(course: Course, records: dict, alive: np.ndarray, terminated: n
         errors.append(float(np.mean(gap)))
         worst.append(float(np.max(gap)))
         completed.append(float(arc[-1] / total))
-        turning = up & (np.abs(course.turn_rate[:steps]) > 0)
+        commanded = course.turn_rate[np.minimum(records["course_step"][w],
+                                                len(course.speed) - 1)]
+        turning = up & (np.abs(commanded) > 0)
         yaw_error.append(float(np.mean(np.abs(records["deck_yaw_rate"][w, turning]
-                                              - course.turn_rate[:steps][turning])))
+                                              - commanded[turning])))
                          if turning.any() else float("nan"))
         roll.append(float(np.degrees(np.mean(np.abs(records["deck_roll"][w, up])))))
     per_episode = {"cross_track_error_m": errors, "cross_track_max_m": worst,
                    "completed": completed, "yaw_rate_error_radps": yaw_error,
-                   "deck_roll_deg": roll}
+                   "deck_roll_deg": roll, "lead_in_s": lead_in}
     return {
         "course": course.name, "episodes": worlds, "seconds": course.seconds,
         "speed_mps": float(course.speed[0]), "max_turn_rate_radps": course.max_turn_rate,
         "turn_radius_m": float(course.speed[0] / course.max_turn_rate),
-        "survival_rate": float(np.mean(~terminated)),
+        "survival_rate": float(np.mean(survived)),
         "cross_track_error_m": float(np.mean(errors)),
         "cross_track_max_m": float(np.max(worst)),
         "completed": float(np.mean(completed)),
         "yaw_rate_error_radps": float(np.nanmean(yaw_error)),
         "deck_roll_deg": float(np.mean(roll)),
+        "lead_in_s": float(np.mean(lead_in)),
         "per_episode": {k: [round(x, 4) for x in v] for k, v in per_episode.items()},
     }, paths
 

@@ -205,12 +205,13 @@ def evaluate_course(policy: Policy, name: str, speed: float = 0.8, radius: float
                     episodes: int = 16, conditions=None, backend="cpu", seed=0,
                     out=None) -> dict:
     """`episodes` rides of a course (`eval.course`) driven by its scripted joystick: each step
-    the deck speed and turn rate the schedule gives (the heading target turning with it), the
-    start as `evaluate`'s (at rest, a rest start phase). Writes course.json and the path plot."""
+    the deck speed and turn rate the schedule gives (the heading target turning with it), its
+    clock waiting at the lead-in's end for each world's deck to get there, the start as
+    `evaluate`'s (at rest, a rest start phase). Writes course.json and the path plot."""
     from skaterl.eval import course as courses
     drive = courses.make(name, speed, radius, float(policy.meta["ctrl_dt"]))
     courses.check_turns(drive, policy.meta)
-    config = eval_config(policy, drive.seconds, conditions or {})
+    config = eval_config(policy, drive.longest_steps * drive.dt, conditions or {})
     env = make_env(policy.meta["task"], config, conditions, episodes, backend)
     if env.observation_size != policy.observation_size:
         raise ValueError(f"policy expects {policy.observation_size} observations, task "
@@ -223,21 +224,29 @@ def evaluate_course(policy: Policy, name: str, speed: float = 0.8, radius: float
     def rollout(key):
         start = jnp.zeros((episodes, 3)).at[:, 0].set(drive.speed[0])
         state = jax.vmap(env.reset)(jax.random.split(key, episodes), start)
+        at = jnp.zeros((episodes,), jnp.int32)
+        origin = jnp.zeros((episodes, 3))            # the deck's x, y and heading at step 0
 
-        def step(state, joystick):
-            v, turn = joystick
+        def step(carry, k):
+            state, at, origin = carry
+            v, turn = drive.command(at, jnp)
             info = {**state.info, "command": state.info["command"].at[:, 0].set(v),
-                    "turn_rate": jnp.full((episodes,), turn)}
+                    "turn_rate": turn}
             state = jax.vmap(env.step)(state.replace(info=info), act(state.obs))
-            return state, {k: state.metrics[k] for k in keep}
+            m = state.metrics
+            here = jnp.stack([m["deck_x"], m["deck_y"], m["heading"]], axis=-1)
+            origin = jnp.where(k == 0, here, origin)
+            along = ((here[:, 0] - origin[:, 0]) * jnp.cos(origin[:, 2])
+                     + (here[:, 1] - origin[:, 1]) * jnp.sin(origin[:, 2]))
+            record = {**{field: m[field] for field in keep}, "course_step": at}
+            return (state, drive.next_step(at, along, jnp), origin), record
 
-        return jax.lax.scan(step, state, (jnp.asarray(drive.speed),
-                                          jnp.asarray(drive.turn_rate)))[1]
+        return jax.lax.scan(step, (state, at, origin), jnp.arange(drive.longest_steps))[1]
 
     records = {k: np.asarray(v).T for k, v in jax.device_get(
         rollout(jax.random.PRNGKey(seed))).items()}
-    alive, terminated = metrics.alive_mask(records["terminated"])
-    row, paths = courses.ride_metrics(drive, records, alive, terminated)
+    alive, _ = metrics.alive_mask(records["terminated"])
+    row, paths = courses.ride_metrics(drive, records, alive)
     result = {"task": env.task.name, "conditions": dict(conditions or {}), "backend": backend,
               "radius_m": radius, "policy": policy.meta.get("source", ""),
               "provenance": policy.meta.get("provenance", {}), **row}
@@ -246,5 +255,6 @@ def evaluate_course(policy: Policy, name: str, speed: float = 0.8, radius: float
         out.mkdir(parents=True, exist_ok=True)
         (out / f"course_{name}.json").write_text(json.dumps(result, indent=1))
         from skaterl.eval import plots
-        plots.course_paths(drive, paths, records, alive, out / f"course_{name}.png")
+        on_course = records["course_step"] < len(drive.speed)
+        plots.course_paths(drive, paths, records, alive * on_course, out / f"course_{name}.png")
     return result

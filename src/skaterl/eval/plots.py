@@ -108,17 +108,18 @@ def training_curves(metrics_jsonl: Path, path, keys=()) -> Path:
     return _save(fig, path)
 
 
-def course_paths(course, paths, records, alive, path, shown: int = 8) -> Path:
-    """The deck's path (solid, up to `shown` episodes; × where a ride ended early) over the
-    path the course commands from its start (dashed), in metres."""
+def course_paths(course, paths, records, drawn, path, shown: int = 8) -> Path:
+    """The deck's path (solid, up to `shown` episodes, over the steps `drawn` marks; × where a
+    ride fell, by its `terminated` record) over the path the course commands from its start
+    (dashed), in metres."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 6))
     ax.plot(paths[0][:, 0], paths[0][:, 1], "k--", lw=1.5, label="commanded")
     for w in range(min(shown, len(paths))):
-        up = alive[w] > 0
+        up = drawn[w] > 0
         x, y = records["deck_x"][w, up], records["deck_y"][w, up]
         line, = ax.plot(x, y, lw=1.0, alpha=0.8, label="deck" if w == 0 else None)
-        if not up.all():
+        if "terminated" in records and np.any(records["terminated"][w, up] > 0.5):
             ax.plot(x[-1], y[-1], "x", color=line.get_color(), ms=8)
     ax.set(xlabel="x (m)", ylabel="y (m)", aspect="equal",
            title=f"{course.name}: {course.speed[0]:g} m/s, radius "

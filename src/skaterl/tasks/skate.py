@@ -42,7 +42,8 @@ def _skate_terms() -> dict[str, RewardTerm]:
         # (choice) as the walking yaw-rate term r2; skateboarding r2
         "deck_yaw_rate_tracking": RewardTerm(R.yaw_rate_tracking, 3.0, lambda s: (
             s.yaw_rate_command(s.readings.task["deck_angvel"][2]),
-            s.readings.task["deck_angvel"][2], s.reward.deck_tracking_sigma)),
+            s.readings.task["deck_angvel"][2],
+            s.reward.deck_tracking_sigma * s.reward.deck_yaw_sigma_factor)),
         # (choice) a 1.0 s swing earns +0.1 per cycle, each tap under 0.1 s costs ~0.08
         # (×dt, at touchdown)
         # (both follow the swing's length: the `reach` window and the swing curriculum)
@@ -296,6 +297,11 @@ class Skate(Task):
         # speed only at the end of each push (docs/reward_audit.md, "The deck's speed
         # swings"). 0 s: instantaneous.
         config.reward.deck_tracking_average_s = 1.75
+        # The yaw-rate kernel's σ as a multiple of the speed's (choice: 1, one kernel). At
+        # s38's narrow 0.02 a 0.25 rad/s turn missed by 0.2 earns 13 % of the term and one
+        # missed by 0.3 1 %, so a rider that under-turns finds no gradient towards the turn
+        # (docs/reward_audit.md, "A wider yaw kernel for the turn (t4)").
+        config.reward.deck_yaw_sigma_factor = 1.0
         # The command curriculum (off by default) judges the board's speed by the deck term: its
         # 0.8 is 0.11 m/s from the command.
         config.command.curriculum.term = "deck_linvel_tracking"
@@ -526,6 +532,9 @@ class Skate(Task):
         if not c.reward.deck_tracking_sigma > 0:
             task_config.fail("reward.deck_tracking_sigma", c.reward.deck_tracking_sigma,
                              "must be > 0")
+        if not c.reward.deck_yaw_sigma_factor > 0:
+            task_config.fail("reward.deck_yaw_sigma_factor", c.reward.deck_yaw_sigma_factor,
+                             "must be > 0 (× reward.deck_tracking_sigma)")
         task_config.check_range("heading.target_offset", c.heading.target_offset)
         for key in ("gain", "gain_at_rest", "max_yaw_rate"):
             if not c.heading[key] >= 0:

@@ -31,7 +31,8 @@ def play(source, out_dir: Path, speed: float = 0.8, seconds: float = 10.0, width
     """`camera`: "follow" (tracks the robot from behind-left), "follow-side" (from its right)
     or a camera of the scene. Never overwrites: a taken name gets a `-2`, `-3` … suffix.
     `course` (`eval.course`): the whole course at `speed`, its turns of `radius`, driven by its
-    scripted joystick (a fall starts it again), and a plot of the deck's path over it."""
+    scripted joystick (its clock waiting at the lead-in's end for the deck; a fall starts it
+    again), until the first ride is through it, and a plot of that ride's path over it."""
     import numpy as np
 
     render.gl_backend()                      # fail in one line before simulating anything
@@ -42,7 +43,7 @@ def play(source, out_dir: Path, speed: float = 0.8, seconds: float = 10.0, width
     if course is not None:
         drive = courses.make(course, speed, radius, policy.meta["ctrl_dt"])
         courses.check_turns(drive, policy.meta)
-        seconds = drive.seconds
+        seconds = drive.longest_steps * drive.dt
     check_command(policy.meta, speed, seconds)
     runner = sim2sim.Runner(policy, sim_dt=policy.meta["sim_dt"], command=(speed, 0.0, 0.0))
     cameras = list(render.CAMERA_VIEWS) + [runner.model.camera(i).name
@@ -70,24 +71,29 @@ def play(source, out_dir: Path, speed: float = 0.8, seconds: float = 10.0, width
             bar.update()
 
     frames, ride = [], []
-    falls, first_fall, at = 0, None, 0
+    falls, first_fall, at, origin = 0, None, 0, None
     try:
         film()
         for k in range(1, steps + 1):
             if drive is not None:                  # the joystick's speed and turn this step
-                runner.info["command"][0] = drive.speed[at]
-                runner.info["turn_rate"] = drive.turn_rate[at]
-                at += 1
+                runner.info["command"][0], runner.info["turn_rate"] = drive.command(at)
             record = runner.step()
             if not falls:
                 ride.append(record)
+            if drive is not None:
+                origin = origin or (record["deck_x"], record["deck_y"], record["heading"])
+                along = ((record["deck_x"] - origin[0]) * np.cos(origin[2])
+                         + (record["deck_y"] - origin[1]) * np.sin(origin[2]))
+                at = int(drive.next_step(at, along))
             if record["done"]:                     # keep filming: start the next episode
                 falls += 1
                 first_fall = first_fall or k * ctrl_dt
                 runner.reset()
-                at = 0
+                at, origin = 0, None
             if k % every == 0:
                 film()
+            if drive is not None and not falls and at == len(drive.speed):
+                break                              # the first ride is through the course
     finally:
         if bar is not None:
             bar.close()
@@ -102,11 +108,12 @@ def play(source, out_dir: Path, speed: float = 0.8, seconds: float = 10.0, width
     strip = render.write_png(out_dir / f"{stem}_strip.png",
                              np.concatenate([frames[i][::2, ::2] for i in picks], axis=1))
     result = {"video": str(video), "strip": str(strip), "frames": len(frames),
-              "seconds": steps * ctrl_dt, "falls": falls, "first_fall_s": first_fall}
+              "seconds": k * ctrl_dt, "falls": falls, "first_fall_s": first_fall}
     if drive is not None:                          # the first ride's path over the course
         from skaterl.eval import plots
         records = {k: np.array([[r[k] for r in ride]]) for k in ("deck_x", "deck_y",
                                                                  "heading")}
+        records["terminated"] = np.array([[float(r["done"]) for r in ride]])
         start = (records["deck_x"][0, 0], records["deck_y"][0, 0])
         path = drive.path(start, float(records["heading"][0, 0]))
         result["path_plot"] = str(plots.course_paths(
