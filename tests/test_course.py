@@ -87,16 +87,23 @@ def test_the_joystick_waits_at_the_lead_ins_end_until_the_deck_gets_there():
     assert lead == int(round(courses.LEAD_IN_S / 0.02))
     assert c.lead_in_m == pytest.approx(0.8 * courses.LEAD_IN_S)
     assert c.longest_steps == n + int(round(courses.WAIT_S / 0.02))
+    assert c.wait_steps == int(round(courses.WAIT_S / 0.02))
     at = np.array([0, lead - 1, lead - 1, lead, n - 1, n])
     along = np.array([0.0, 3.9, c.lead_in_m, 0.0, 0.0, 0.0])   # m ahead of the start
-    np.testing.assert_array_equal(c.next_step(at, along), [1, lead - 1, lead, lead + 1, n, n])
+    np.testing.assert_array_equal(c.next_step(at, along, at + 1),
+                                  [1, lead - 1, lead, lead + 1, n, n])
+    # short of the lead-in's end it waits `wait_steps` at most, then drives on
+    waited = np.arange(c.wait_steps + 2)
+    ridden = lead + waited
+    np.testing.assert_array_equal(c.next_step(np.full_like(ridden, lead - 1), 0.0, ridden),
+                                  np.where(waited < c.wait_steps, lead - 1, lead))
     speed, turn = c.command(np.array([lead - 1, lead, n]))
     np.testing.assert_allclose(speed, 0.8)
     np.testing.assert_allclose(turn, [0.0, 0.4, 0.0])      # straight on once it is done
     # a course without a lead-in never waits
     short = courses.make("slalom", speed=0.6, radius=3.0, lead_in=0.0)
     assert short.lead_steps == 0 and short.longest_steps == len(short.speed)
-    np.testing.assert_array_equal(short.next_step(np.array([0]), np.array([0.0])), [1])
+    np.testing.assert_array_equal(short.next_step(np.array([0]), np.array([0.0]), 1), [1])
 
 
 def test_a_ride_that_reaches_the_lead_ins_end_late_and_then_follows_the_course_scores_none():
@@ -119,6 +126,14 @@ def test_a_ride_that_reaches_the_lead_ins_end_late_and_then_follows_the_course_s
     assert row["cross_track_error_m"] < 0.02 and row["completed"] > 0.99
     assert row["yaw_rate_error_radps"] < 1e-6 and row["survival_rate"] == 1.0
     assert row["lead_in_s"] == pytest.approx(courses.LEAD_IN_S + 2.0)
+    # down in the lead-in: no time to its end, and no mean over no rides
+    down = np.zeros(len(step))
+    down[10] = 1.0
+    alive = np.zeros((1, len(step)))
+    alive[0, :11] = 1.0
+    fell, _ = courses.ride_metrics(c, {**records, "terminated": down[None]}, alive)
+    assert np.isnan(fell["lead_in_s"]) and np.isnan(fell["per_episode"]["lead_in_s"][0])
+    assert fell["survival_rate"] == 0.0
     # down at the course's last step, it did not get through
     fell = np.zeros(len(step))
     fell[np.flatnonzero(step == n - 1)[0]] = 1.0
@@ -165,7 +180,8 @@ def test_eval_course_rides_the_shipped_skater_and_writes_the_row_and_the_path(tm
     assert 0.0 < row["completed"] <= 1.0 and row["cross_track_error_m"] >= 0.0
     assert set(row["per_episode"]) == {"cross_track_error_m", "cross_track_max_m", "completed",
                                        "yaw_rate_error_radps", "deck_roll_deg", "lead_in_s"}
-    assert row["lead_in_s"] > courses.LEAD_IN_S    # from rest, it gets there after the schedule
+    # from rest it gets there after the schedule's 5 s, and before the joystick gives up waiting
+    assert courses.LEAD_IN_S < row["lead_in_s"] < courses.LEAD_IN_S + courses.WAIT_S
     assert "slalom at 1 m/s, radius 4.00 m" in capsys.readouterr().out
 
 
@@ -197,3 +213,33 @@ def test_play_course_drives_the_runner_with_the_joystick_and_plots_the_path(tmp_
     assert result["path_plot"].endswith("skate_0.6mps_slalom_path.png")
     want = 0.2 * np.sin(2 * np.pi * np.arange(50) * 0.02 / courses.SLALOM_PERIOD_S)
     np.testing.assert_allclose(seen, want, atol=1e-6)
+
+
+def test_play_course_waits_at_the_lead_ins_end_and_stops_once_through(tmp_path, monkeypatch):
+    """A figure-eight's lead-in of 0.1 s (6 cm at 0.6 m/s) and 20 steps of its first loop: a
+    rider from rest takes longer than 0.1 s to go 6 cm, so the joystick holds the lead-in's
+    last, straight step (at most 0.3 s here) before the turn, and play stops when the ride is
+    through."""
+    from skaterl.deploy import sim2sim
+    from skaterl.view import play
+    make = courses.make
+    monkeypatch.setattr(courses, "WAIT_S", 0.3)
+
+    def short(*args, **kwargs):
+        c = make(*args, **kwargs, lead_in=0.1)
+        return dataclasses.replace(c, speed=c.speed[:25], turn_rate=c.turn_rate[:25])
+
+    seen = []
+    step = sim2sim.Runner.step
+
+    def spy(self):
+        seen.append(float(self.info["turn_rate"]))
+        return step(self)
+
+    monkeypatch.setattr(courses, "make", short)
+    monkeypatch.setattr(sim2sim.Runner, "step", spy)
+    result = play.play(None, tmp_path, speed=0.6, width=160, height=120, progress=False,
+                       course="figure8", radius=3.0)
+    straight = int(np.argmax(np.abs(seen) > 0))       # steps before the first turn
+    assert 5 < straight <= 5 + 15 and result["falls"] == 0
+    assert len(seen) == straight + 20 and result["seconds"] == pytest.approx(len(seen) * 0.02)

@@ -171,9 +171,10 @@ def _eval(args) -> int:
                                        args.episodes, _conditions(args), args.backend,
                                        args.seed, out)
         print(f"{row['course']} at {row['speed_mps']:g} m/s, radius {row['turn_radius_m']:.2f} m "
-              f"({row['max_turn_rate_radps']:.2f} rad/s), {row['episodes']} rides of "
-              f"{row['seconds']:.1f} s (the lead-in's end reached after {row['lead_in_s']:.1f} "
-              f"s): survival {row['survival_rate']:.2f}, cross-track error "
+              f"({row['max_turn_rate_radps']:.2f} rad/s), {row['episodes']} rides of its "
+              f"{row['seconds']:.1f} s schedule (the lead-in's end reached after "
+              f"{row['lead_in_s']:.1f} s): "
+              f"survival {row['survival_rate']:.2f}, cross-track error "
               f"{row['cross_track_error_m']:.2f} m (worst {row['cross_track_max_m']:.2f}), "
               f"completed {row['completed']:.2f} of the path, yaw-rate error "
               f"{row['yaw_rate_error_radps']:.3f} rad/s, deck roll {row['deck_roll_deg']:.1f}°")

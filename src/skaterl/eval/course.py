@@ -31,7 +31,8 @@ LEAD_IN_S = 5.0          # s straight at the course's speed before the first tur
 SLALOM_PERIOD_S = 8.0    # s per left-and-right
 FOLLOW_WINDOW_M = 1.5    # m of path either side of the last match a ride's next point is
                          # matched in (`follow_path`; a step covers ≤ 3 cm)
-WAIT_S = 10.0            # s at most the joystick waits at the lead-in's end for the rider
+WAIT_S = 10.0            # s at most the joystick waits at the lead-in's end for the rider;
+                         # then it drives on from wherever the deck has got to
 
 
 @dataclasses.dataclass(frozen=True)
@@ -47,23 +48,30 @@ class Course:
         return len(self.speed) * self.dt
 
     @property
+    def wait_steps(self) -> int:
+        """Control steps the joystick waits at most at the lead-in's end (none without one)."""
+        return int(round(WAIT_S / self.dt)) if self.lead_steps else 0
+
+    @property
     def longest_steps(self) -> int:
-        """Control steps a ride of the course may take: the schedule's and the most the
-        joystick waits at the lead-in's end."""
-        return len(self.speed) + (int(round(WAIT_S / self.dt)) if self.lead_steps else 0)
+        """Control steps a ride of the course takes at most: the schedule's and the wait."""
+        return len(self.speed) + self.wait_steps
 
     @property
     def lead_in_m(self) -> float:
-        """m the lead-in runs straight ahead of the start."""
-        return float(np.sum(self.speed[:self.lead_steps]) * self.dt)
+        """m the lead-in runs straight ahead of the start, as `path` draws it."""
+        return float(arc_length(self.path())[self.lead_steps])
 
-    def next_step(self, at, along, xp=np):
+    def next_step(self, at, along, ridden, xp=np):
         """The schedule's step after `at` (one per world; `len(speed)` once the course is
         done, where the joystick holds the last speed and no turn), the deck `along` m ahead of
-        its start along its start heading: the clock waits at the lead-in's last step until the
-        deck has covered the lead-in's length, so the first turn starts where the course draws
-        it. `xp`: numpy, or jax.numpy inside a jitted rollout."""
-        wait = (at == self.lead_steps - 1) & (along < self.lead_in_m)
+        its start along its start heading after `ridden` control steps of its ride: the clock
+        waits at the lead-in's last step until the deck has covered the lead-in's length, so the
+        first turn starts where the course draws it, but no more than `wait_steps`, so every
+        ride that stays up gets through the course in `longest_steps`. `xp`: numpy, or
+        jax.numpy inside a jitted rollout."""
+        wait = ((at == self.lead_steps - 1) & (along < self.lead_in_m)
+                & (ridden - at <= self.wait_steps))
         return xp.minimum(xp.where(wait, at, at + 1), len(self.speed))
 
     def command(self, at, xp=np):
@@ -138,21 +146,23 @@ def follow_path(path: np.ndarray, points: np.ndarray, window: float = FOLLOW_WIN
 def ride_metrics(course: Course, records: dict, alive: np.ndarray):
     """(row, commanded paths) of course rides from eval records (worlds, steps), each step's
     `course_step` the schedule step it was driven with (`Course.next_step`) and `terminated`
-    its end: survival to the course's end, cross-track error (mean and worst, over each ride's
-    steps up to its end or the course's), the share of the path completed, the yaw-rate error
-    against the turn rate the joystick gave while it turned, the deck's mean lean and the time
-    it took to reach the lead-in's end, per episode too; each world's path starts where its
-    deck did."""
+    its end: survival (no fall before the course's end), cross-track error (mean and worst,
+    over each ride's steps up to its end or the course's), the share of the path completed, the
+    yaw-rate error against the turn rate the joystick gave while it turned, the deck's mean lean
+    and the time it took to reach the lead-in's end (NaN for a ride that fell before; the mean
+    over the others), per episode too; each world's path starts where its deck did."""
     worlds, steps = alive.shape
     on_course = records["course_step"] < len(course.speed)
-    errors, completed, worst, yaw_error, roll, survived = [], [], [], [], [], []
-    # s to the lead-in's end: the steps driven before the schedule's first turn step
-    lead_in = [float(n * course.dt) for n in np.sum(records["course_step"] < course.lead_steps,
-                                                      axis=1)]
+    errors, completed, worst, yaw_error, roll = [], [], [], [], []
+    survived, lead_in = [], []
     paths = []
     for w in range(worlds):
         up = (alive[w] > 0) & on_course[w]
         survived.append(not np.any(records["terminated"][w, on_course[w]] > 0.5))
+        # s to the lead-in's end (or to the end of the joystick's wait); none for a ride that
+        # fell before
+        past = (alive[w] > 0) & (records["course_step"][w] >= course.lead_steps)
+        lead_in.append(float(np.argmax(past) * course.dt) if past.any() else float("nan"))
         start = (records["deck_x"][w, 0], records["deck_y"][w, 0])
         path = course.path(start, float(records["heading"][w, 0]))
         paths.append(path)
@@ -180,11 +190,18 @@ def ride_metrics(course: Course, records: dict, alive: np.ndarray):
         "cross_track_error_m": float(np.mean(errors)),
         "cross_track_max_m": float(np.max(worst)),
         "completed": float(np.mean(completed)),
-        "yaw_rate_error_radps": float(np.nanmean(yaw_error)),
+        "yaw_rate_error_radps": _mean_of_some(yaw_error),
         "deck_roll_deg": float(np.mean(roll)),
-        "lead_in_s": float(np.mean(lead_in)),
+        "lead_in_s": _mean_of_some(lead_in),
         "per_episode": {k: [round(x, 4) for x in v] for k, v in per_episode.items()},
     }, paths
+
+
+def _mean_of_some(values) -> float:
+    """The mean of the values that are not NaN; NaN if none is."""
+    values = np.asarray(values, float)
+    some = values[~np.isnan(values)]
+    return float(np.mean(some)) if some.size else float("nan")
 
 
 def check_turns(course: Course, meta: dict) -> None:

@@ -239,7 +239,7 @@ def evaluate_course(policy: Policy, name: str, speed: float = 0.8, radius: float
             along = ((here[:, 0] - origin[:, 0]) * jnp.cos(origin[:, 2])
                      + (here[:, 1] - origin[:, 1]) * jnp.sin(origin[:, 2]))
             record = {**{field: m[field] for field in keep}, "course_step": at}
-            return (state, drive.next_step(at, along, jnp), origin), record
+            return (state, drive.next_step(at, along, k + 1, jnp), origin), record
 
         return jax.lax.scan(step, (state, at, origin), jnp.arange(drive.longest_steps))[1]
 

@@ -71,7 +71,7 @@ def play(source, out_dir: Path, speed: float = 0.8, seconds: float = 10.0, width
             bar.update()
 
     frames, ride = [], []
-    falls, first_fall, at, origin = 0, None, 0, None
+    falls, first_fall, at, origin, ridden = 0, None, 0, None, 0
     try:
         film()
         for k in range(1, steps + 1):
@@ -81,15 +81,16 @@ def play(source, out_dir: Path, speed: float = 0.8, seconds: float = 10.0, width
             if not falls:
                 ride.append(record)
             if drive is not None:
+                ridden += 1
                 origin = origin or (record["deck_x"], record["deck_y"], record["heading"])
                 along = ((record["deck_x"] - origin[0]) * np.cos(origin[2])
                          + (record["deck_y"] - origin[1]) * np.sin(origin[2]))
-                at = int(drive.next_step(at, along))
+                at = int(drive.next_step(at, along, ridden))
             if record["done"]:                     # keep filming: start the next episode
                 falls += 1
                 first_fall = first_fall or k * ctrl_dt
                 runner.reset()
-                at, origin = 0, None
+                at, origin, ridden = 0, None, 0
             if k % every == 0:
                 film()
             if drive is not None and not falls and at == len(drive.speed):
