@@ -185,17 +185,17 @@ def test_eval_course_rides_the_shipped_skater_and_writes_the_row_and_the_path(tm
     assert "slalom at 1 m/s, radius 4.00 m" in capsys.readouterr().out
 
 
-def test_play_course_drives_the_runner_with_the_joystick_and_plots_the_path(tmp_path,
-                                                                          monkeypatch):
-    """`skaterl play --course`: the schedule's speed and turn reach the runner each step (a
-    course cut to 1 s here) and the first ride's path is plotted over the course's."""
+def _play_short(tmp_path, monkeypatch, course, lead_in, steps):
+    """`play.play` of the shipped skater on `course` at 0.6 m/s, 3 m turns, its lead-in
+    `lead_in` s and its schedule cut to `steps`: (result, the turn rate the runner got each
+    step)."""
     from skaterl.deploy import sim2sim
     from skaterl.view import play
     make = courses.make
 
     def short(*args, **kwargs):
-        c = make(*args, **kwargs, lead_in=0.0)
-        return dataclasses.replace(c, speed=c.speed[:50], turn_rate=c.turn_rate[:50])
+        c = make(*args, **kwargs, lead_in=lead_in)
+        return dataclasses.replace(c, speed=c.speed[:steps], turn_rate=c.turn_rate[:steps])
 
     seen = []
     step = sim2sim.Runner.step
@@ -207,7 +207,15 @@ def test_play_course_drives_the_runner_with_the_joystick_and_plots_the_path(tmp_
     monkeypatch.setattr(courses, "make", short)
     monkeypatch.setattr(sim2sim.Runner, "step", spy)
     result = play.play(None, tmp_path, speed=0.6, width=160, height=120, progress=False,
-                       course="slalom", radius=3.0)
+                       course=course, radius=3.0)
+    return result, seen
+
+
+def test_play_course_drives_the_runner_with_the_joystick_and_plots_the_path(tmp_path,
+                                                                          monkeypatch):
+    """`skaterl play --course`: the schedule's speed and turn reach the runner each step (a
+    course cut to 1 s here) and the first ride's path is plotted over the course's."""
+    result, seen = _play_short(tmp_path, monkeypatch, "slalom", lead_in=0.0, steps=50)
     assert result["seconds"] == pytest.approx(1.0)
     assert (tmp_path / "skate_0.6mps_slalom_path.png").stat().st_size > 5_000
     assert result["path_plot"].endswith("skate_0.6mps_slalom_path.png")
@@ -220,26 +228,8 @@ def test_play_course_waits_at_the_lead_ins_end_and_stops_once_through(tmp_path, 
     rider from rest takes longer than 0.1 s to go 6 cm, so the joystick holds the lead-in's
     last, straight step (at most 0.3 s here) before the turn, and play stops when the ride is
     through."""
-    from skaterl.deploy import sim2sim
-    from skaterl.view import play
-    make = courses.make
     monkeypatch.setattr(courses, "WAIT_S", 0.3)
-
-    def short(*args, **kwargs):
-        c = make(*args, **kwargs, lead_in=0.1)
-        return dataclasses.replace(c, speed=c.speed[:25], turn_rate=c.turn_rate[:25])
-
-    seen = []
-    step = sim2sim.Runner.step
-
-    def spy(self):
-        seen.append(float(self.info["turn_rate"]))
-        return step(self)
-
-    monkeypatch.setattr(courses, "make", short)
-    monkeypatch.setattr(sim2sim.Runner, "step", spy)
-    result = play.play(None, tmp_path, speed=0.6, width=160, height=120, progress=False,
-                       course="figure8", radius=3.0)
+    result, seen = _play_short(tmp_path, monkeypatch, "figure8", lead_in=0.1, steps=25)
     straight = int(np.argmax(np.abs(seen) > 0))       # steps before the first turn
     assert 5 < straight <= 5 + 15 and result["falls"] == 0
     assert len(seen) == straight + 20 and result["seconds"] == pytest.approx(len(seen) * 0.02)
