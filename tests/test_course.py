@@ -90,12 +90,14 @@ def test_the_joystick_waits_at_the_lead_ins_end_until_the_deck_gets_there():
     assert c.wait_steps == int(round(courses.WAIT_S / 0.02))
     at = np.array([0, lead - 1, lead - 1, lead, n - 1, n])
     along = np.array([0.0, 3.9, c.lead_in_m, 0.0, 0.0, 0.0])   # m ahead of the start
-    np.testing.assert_array_equal(c.next_step(at, along, at + 1),
+    north = (0.0, 0.0, np.pi / 2)          # a start heading along +y; 0.5 m aside is not ahead
+    np.testing.assert_array_equal(c.next_step(at, north, 0.5, along, at + 1),
                                   [1, lead - 1, lead, lead + 1, n, n])
     # short of the lead-in's end it waits `wait_steps` at most, then drives on
     waited = np.arange(c.wait_steps + 2)
     ridden = lead + waited
-    np.testing.assert_array_equal(c.next_step(np.full_like(ridden, lead - 1), 0.0, ridden),
+    np.testing.assert_array_equal(c.next_step(np.full_like(ridden, lead - 1), north, 0.5, 0.0,
+                                              ridden),
                                   np.where(waited < c.wait_steps, lead - 1, lead))
     speed, turn = c.command(np.array([lead - 1, lead, n]))
     np.testing.assert_allclose(speed, 0.8)
@@ -103,7 +105,7 @@ def test_the_joystick_waits_at_the_lead_ins_end_until_the_deck_gets_there():
     # a course without a lead-in never waits
     short = courses.make("slalom", speed=0.6, radius=3.0, lead_in=0.0)
     assert short.lead_steps == 0 and short.longest_steps == len(short.speed)
-    np.testing.assert_array_equal(short.next_step(np.array([0]), np.array([0.0]), 1), [1])
+    np.testing.assert_array_equal(short.next_step(np.array([0]), north, 0.0, 0.0, 1), [1])
 
 
 def test_a_ride_that_reaches_the_lead_ins_end_late_and_then_follows_the_course_scores_none():

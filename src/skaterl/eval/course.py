@@ -7,9 +7,8 @@ error to that path, how far along it the rider got, yaw-rate tracking and the de
 - `slalom`: a straight lead-in, then turns left and right, the turn rate v/R · sin(2πt/T).
 
 The joystick runs its schedule in time, but waits at the lead-in's last step until the deck has
-got to where the lead-in ends (`Course.next_step`): a rider starts from rest and covers the
-lead-in's 5 s at speed in ~7–9 s, and a schedule that turned on time would put every loop
-metres from the course's (the loops would be drawn from wherever the rider had got to).
+got to where the lead-in ends (`Course.next_step`): a rider starts from rest, and one slower off
+the line than the schedule would otherwise start every loop short of where the course draws it.
 
 Cross-track error is the distance from the deck's centre to the nearest point of the commanded
 path near where the ride has got to along it (`follow_path`), so a rider that lags along the
@@ -21,6 +20,7 @@ from passing.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -57,27 +57,33 @@ class Course:
         """Control steps a ride of the course takes at most: the schedule's and the wait."""
         return len(self.speed) + self.wait_steps
 
-    @property
+    @functools.cached_property
     def lead_in_m(self) -> float:
         """m the lead-in runs straight ahead of the start, as `path` draws it."""
         return float(arc_length(self.path())[self.lead_steps])
 
-    def next_step(self, at, along, ridden, xp=np):
+    @functools.cached_property
+    def _turn_then_straight(self) -> np.ndarray:
+        """(steps + 1,) rad/s: the schedule's turn rates, then none once it is done."""
+        return np.append(self.turn_rate, np.float32(0.0))
+
+    def next_step(self, at, start, x, y, ridden, xp=np):
         """The schedule's step after `at` (one per world; `len(speed)` once the course is
-        done, where the joystick holds the last speed and no turn), the deck `along` m ahead of
-        its start along its start heading after `ridden` control steps of its ride: the clock
+        done, where the joystick holds the last speed and no turn), the deck at `x`, `y` after
+        `ridden` control steps of a ride that started at `start` (x, y, heading): the clock
         waits at the lead-in's last step until the deck has covered the lead-in's length, so the
         first turn starts where the course draws it, but no more than `wait_steps`, so every
         ride that stays up gets through the course in `longest_steps`. `xp`: numpy, or
         jax.numpy inside a jitted rollout."""
+        x0, y0, heading = start
+        along = (x - x0) * xp.cos(heading) + (y - y0) * xp.sin(heading)   # m ahead of it
         wait = ((at == self.lead_steps - 1) & (along < self.lead_in_m)
                 & (ridden - at <= self.wait_steps))
         return xp.minimum(xp.where(wait, at, at + 1), len(self.speed))
 
     def command(self, at, xp=np):
         """(speed m/s, turn rate rad/s) the joystick gives at schedule step `at`."""
-        speed = xp.asarray(self.speed)
-        turn = xp.asarray(np.append(self.turn_rate, np.float32(0.0)))
+        speed, turn = xp.asarray(self.speed), xp.asarray(self._turn_then_straight)
         return speed[xp.minimum(at, len(self.speed) - 1)], turn[at]
 
     @property

@@ -225,7 +225,7 @@ def evaluate_course(policy: Policy, name: str, speed: float = 0.8, radius: float
         start = jnp.zeros((episodes, 3)).at[:, 0].set(drive.speed[0])
         state = jax.vmap(env.reset)(jax.random.split(key, episodes), start)
         at = jnp.zeros((episodes,), jnp.int32)
-        origin = jnp.zeros((episodes, 3))            # the deck's x, y and heading at step 0
+        origin = jnp.zeros((3, episodes))            # the deck's x, y and heading at step 0
 
         def step(carry, k):
             state, at, origin = carry
@@ -234,12 +234,11 @@ def evaluate_course(policy: Policy, name: str, speed: float = 0.8, radius: float
                     "turn_rate": turn}
             state = jax.vmap(env.step)(state.replace(info=info), act(state.obs))
             m = state.metrics
-            here = jnp.stack([m["deck_x"], m["deck_y"], m["heading"]], axis=-1)
+            here = jnp.stack([m["deck_x"], m["deck_y"], m["heading"]])
             origin = jnp.where(k == 0, here, origin)
-            along = ((here[:, 0] - origin[:, 0]) * jnp.cos(origin[:, 2])
-                     + (here[:, 1] - origin[:, 1]) * jnp.sin(origin[:, 2]))
             record = {**{field: m[field] for field in keep}, "course_step": at}
-            return (state, drive.next_step(at, along, k + 1, jnp), origin), record
+            at = drive.next_step(at, origin, m["deck_x"], m["deck_y"], k + 1, jnp)
+            return (state, at, origin), record
 
         return jax.lax.scan(step, (state, at, origin), jnp.arange(drive.longest_steps))[1]
 

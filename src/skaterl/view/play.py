@@ -83,9 +83,7 @@ def play(source, out_dir: Path, speed: float = 0.8, seconds: float = 10.0, width
             if drive is not None:
                 ridden += 1
                 origin = origin or (record["deck_x"], record["deck_y"], record["heading"])
-                along = ((record["deck_x"] - origin[0]) * np.cos(origin[2])
-                         + (record["deck_y"] - origin[1]) * np.sin(origin[2]))
-                at = int(drive.next_step(at, along, ridden))
+                at = int(drive.next_step(at, origin, record["deck_x"], record["deck_y"], ridden))
             if record["done"]:                     # keep filming: start the next episode
                 falls += 1
                 first_fall = first_fall or k * ctrl_dt
