@@ -127,6 +127,19 @@ def test_tilted_deck_turns_toward_the_lean(ridden_board, torque):
                                      rel=0.15)
 
 
+def test_the_ridden_deck_rolls_more_than_the_trucks_law_for_its_turn(ridden_board):
+    """The law holds over the hangers (above), but the loaded wheels sink into the soft contact
+    and the hangers tilt with the deck: over the ground the deck rolls ~1.2 × the lean the law
+    gives its turn (a rider's deck, t3's, ~1.5 ×: `reward.turn_lean_factor`)."""
+    for torque in (-10.0, 10.0):
+        model, data = _rolling(ridden_board, 1.0)
+        step_for(model, data, 1.0, _lean_torque(model, data, torque))
+        roll = quat_roll(data.qpos[3:7])
+        law = -float(SPEC.lean_for_turn(data.qvel[5], np.linalg.norm(data.qvel[:2]), np))
+        assert 0.75 < law / roll < 0.87                  # 0.82
+        assert _lean_over_truck(model, data, "front") == pytest.approx(law, rel=0.05)
+
+
 def test_trucks_recentre_when_the_deck_is_released(board_scene):
     """The bare board (a rigid 75 kg load on the deck sits above the pivot axes, an inverted
     pendulum that only a balancing rider holds up): the bushings bring the hangers back."""

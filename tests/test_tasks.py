@@ -185,9 +185,12 @@ def test_a_turn_is_bounded_by_its_radius_and_the_deck_roll_charged_from_its_lean
     """`heading.min_turn_radius` holds the yaw-rate command within speed / radius (0.3 rad/s
     asked at 0.4 m/s over 2 m: 0.2), and `reward.deck_roll_reference` "turn" charges the roll
     from the lean whose steer makes that turn (the board's own tan σ = tan λ · sin γ, a left
-    turn leaning left), not from level; no other term changes."""
-    def run(reference):
+    turn leaning left), not from level; no other term changes. `reward.turn_lean_factor`
+    scales that lean (the ridden board turns less a degree than the law: its hangers tilt with
+    the deck on the wheels' soft contacts)."""
+    def run(reference, factor=1.0):
         config = _quiet("skate")
+        config.reward.turn_lean_factor = factor
         config.heading.update(turn_rate=(0.3, 0.3), hold_share=0.0, target_offset=(0.0, 0.0),
                               min_turn_radius=2.0)
         config.command.lin_vel_x = (0.4, 0.4)
@@ -211,6 +214,11 @@ def test_a_turn_is_bounded_by_its_radius_and_the_deck_roll_charged_from_its_lean
     np.testing.assert_allclose(turn["reward/deck_roll"], scale * env.dt * lean ** 2, rtol=0.12)
     for k in set(level) - {"reward/deck_roll"}:
         np.testing.assert_array_equal(turn[k], level[k])
+    wider_env, wider_state, wider = run("turn", 1.5)
+    assert float(wider_env.task.turn_lean(wider_state.info["command"], jnp)) == pytest.approx(
+        1.5 * lean, rel=1e-5)
+    np.testing.assert_allclose(wider["reward/deck_roll"], scale * env.dt * (1.5 * lean) ** 2,
+                               rtol=0.12)
 
 
 def _run(env, reset, step, seconds, action=None, seed=0, before=None):
@@ -565,6 +573,8 @@ def test_shoves_change_the_base_velocity_when_switched_on():
     ({"reward.com_over_deck_sigma": -1.0}, r"reward.com_over_deck_sigma = -1.0: must be > 0 m²"),
     ({"reward.deck_yaw_sigma_factor": 0.0}, r"reward.deck_yaw_sigma_factor = 0.0: must be > 0 "
                                              r"\(× reward.deck_tracking_sigma\)"),
+    ({"reward.turn_lean_factor": -1.0}, r"reward.turn_lean_factor = -1.0: must be > 0 "
+                                         r"\(× the trucks' lean for the turn\)"),
     ({"reward.com_over_deck_lead": 0.5},
      r"reward.com_over_deck_lead = 0.5: must be in \[0, 0.375\] s"),
     ({"reset.phase_range": (0.5, 1.5)}, r"reset.phase_range = \(0.5, 1.5\): must be \(low, "

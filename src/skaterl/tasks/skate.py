@@ -302,6 +302,13 @@ class Skate(Task):
         # missed by 0.3 1 %, so a rider that under-turns finds no gradient towards the turn
         # (docs/reward_audit.md, "A wider yaw kernel for the turn (t4)").
         config.reward.deck_yaw_sigma_factor = 1.0
+        # The deck roll a turn is charged from, as a multiple of the trucks' law (choice: 1,
+        # the law). The law (`SkateboardSpec.lean_for_turn`) is the lean of the deck over its
+        # hangers; on the ridden board the wheels' soft contacts tilt the hangers with the
+        # deck, and t3's rides turn 0.063–0.065 m⁻¹ a degree of the deck's roll against the
+        # law's 0.097: the turn asks ~1.5 × the law's lean (docs/reward_audit.md, "The lean a
+        # turn takes").
+        config.reward.turn_lean_factor = 1.0
         # The command curriculum (off by default) judges the board's speed by the deck term: its
         # 0.8 is 0.11 m/s from the command.
         config.command.curriculum.term = "deck_linvel_tracking"
@@ -535,6 +542,9 @@ class Skate(Task):
         if not c.reward.deck_yaw_sigma_factor > 0:
             task_config.fail("reward.deck_yaw_sigma_factor", c.reward.deck_yaw_sigma_factor,
                              "must be > 0 (× reward.deck_tracking_sigma)")
+        if not c.reward.turn_lean_factor > 0:
+            task_config.fail("reward.turn_lean_factor", c.reward.turn_lean_factor,
+                             "must be > 0 (× the trucks' lean for the turn)")
         task_config.check_range("heading.target_offset", c.heading.target_offset)
         for key in ("gain", "gain_at_rest", "max_yaw_rate"):
             if not c.heading[key] >= 0:
@@ -793,17 +803,24 @@ class Skate(Task):
         if not (steps and self.config.shoves.get("free_roll", False)):
             return lean
         deck = r.task
-        own = -board.DEFAULT.lean_for_turn(deck["deck_angvel"][2],
-                                           xp.linalg.norm(deck["deck_linvel"][:2]), xp)
+        own = self.lean_for_turn(deck["deck_angvel"][2],
+                                 xp.linalg.norm(deck["deck_linvel"][:2]), xp)
         return xp.where(info["shove_age"] < steps, own, lean)
+
+    def lean_for_turn(self, yaw_rate, speed, xp):
+        """The deck roll (rad, > 0 right edge down) that turns the board at `yaw_rate` at
+        `speed`: the trucks' law (`SkateboardSpec.lean_for_turn`, a left turn leans left)
+        × `reward.turn_lean_factor`."""
+        return -self.config.reward.turn_lean_factor * board.DEFAULT.lean_for_turn(
+            yaw_rate, speed, xp)
 
     def turn_lean(self, command, xp):
         """The deck roll (rad, > 0 right edge down, as `roll_pitch_yaw`'s) whose steer turns
-        the board at the command's yaw rate at its speed (`SkateboardSpec.lean_for_turn`): a
-        left turn leans left. 0 for `reward.deck_roll_reference` "level"."""
+        the board at the command's yaw rate at its speed (`lean_for_turn`): a left turn leans
+        left. 0 for `reward.deck_roll_reference` "level"."""
         if self.config.reward.deck_roll_reference == "level":
             return 0.0
-        return -board.DEFAULT.lean_for_turn(command[2], command[0], xp)
+        return self.lean_for_turn(command[2], command[0], xp)
 
     def left_foot_surfaces(self, r, xp):
         """(on the deck, on the ground) of the left sole: judged on the deck as the right one
