@@ -990,6 +990,18 @@ class _FakePolicy:
         self.meta = {"env_config": config.to_dict(), "task": "skate"}
 
 
+def test_eval_holds_the_heading_of_a_policy_trained_to_turn():
+    """A turning run draws joystick turns in training (`heading.turn_rate`); eval rides hold the
+    start heading, so its drift is drift, unless `--turn` asks for one."""
+    from skaterl.eval import evaluate
+
+    config = _quiet("skate")
+    config.heading.update(turn_rate=(-0.5, 0.5), max_yaw_rate=0.6, turn_with_command=True)
+    assert evaluate.eval_config(_FakePolicy(config), 2.0, {}).heading.turn_rate == (0.0, 0.0)
+    assert evaluate.eval_config(_FakePolicy(config), 2.0,
+                                {"turn": 0.25}).heading.turn_rate == (0.25, 0.25)
+
+
 def test_the_push_reference_plants_the_left_sole_then_swings_it_forward_and_up():
     """The table is the stance IK of the push: forward kinematics of home + offset, with the
     pelvis in the table's pose (risen, rolled), puts the left sole where `push_foot` says and

@@ -63,6 +63,8 @@ def ride_config(config, seconds: float, conditions: dict) -> ml_collections.Conf
         config.com_off_deck_ends_episode.enabled = False
     if "heading" in config:
         config.heading.target_offset = (0.0, 0.0)    # hold the start heading: drift shows
+        # and no joystick turn drawn, as a turning run trains with (`--turn` asks for one)
+        config.heading.turn_rate = (0.0, 0.0)
     if "glide" in config:
         config.glide.share = 1.0                     # training's: every ride may glide
     return with_conditions(config, conditions)

@@ -307,7 +307,7 @@ class Skate(Task):
         # hangers; on the ridden board the wheels' soft contacts tilt the hangers with the
         # deck, and t3's rides turn 0.063–0.065 m⁻¹ a degree of the deck's roll against the
         # law's 0.097: the turn asks ~1.5 × the law's lean (docs/reward_audit.md, "The lean a
-        # turn takes").
+        # turn takes, and a 2 m radius (t5)").
         config.reward.turn_lean_factor = 1.0
         # The command curriculum (off by default) judges the board's speed by the deck term: its
         # 0.8 is 0.11 m/s from the command.
